@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.20)
+# C is enabled because FindHDF5 needs it.
+project(jamkit VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(JAMKIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(JAMKIT_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(JAMKIT_NATIVE "Tune for the build machine (-march=native)" OFF)
+
+include(cmake/Dependencies.cmake)
+include(cmake/Warnings.cmake)
+
+# Provenance compiled into every file jamkit writes.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE JAMKIT_GIT_HASH
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT JAMKIT_GIT_HASH)
+  set(JAMKIT_GIT_HASH "unknown")
+endif()
+execute_process(COMMAND git status --porcelain --untracked-files=no
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE _jk_dirty ERROR_QUIET)
+if(_jk_dirty)
+  string(APPEND JAMKIT_GIT_HASH "-dirty")
+endif()
+
+add_subdirectory(core)
+add_subdirectory(solvers)
+add_subdirectory(engine)
+add_subdirectory(network)
+add_subdirectory(apps)
+
+if(JAMKIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+message(STATUS "jamkit ${PROJECT_VERSION} (${JAMKIT_GIT_HASH}), build type ${CMAKE_BUILD_TYPE}, sanitizers ${JAMKIT_SANITIZE}")
+message(STATUS "  Eigen ${Eigen3_VERSION}; HDF5 ${HDF5_VERSION}; GSL ${GSL_VERSION}; Ipopt ${IPOPT_VERSION}")
+message(STATUS "  SuiteSparse: SPQR ${SPQR_LIBRARY}, CHOLMOD ${CHOLMOD_LIBRARY}")
+message(STATUS "  OpenMP ${OpenMP_CXX_FOUND}; Catch2 ${Catch2_VERSION}; python ${JAMKIT_PYTHON}")

@@ -1,0 +1,54 @@
+// Subcommands whose work later issues build. Each validates what it can and then says so.
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "jamkit/core/scene.hpp"
+
+namespace jamkit::apps {
+
+int not_built(const char* command, const char* issue) {
+  fmt::print(stderr, "jamkit {}: not built yet ({})\n", command, issue);
+  return 1;
+}
+
+Runner add_generate(CLI::App& app, const GlobalOptions&) {
+  auto* cmd = app.add_subcommand("generate", "Generate a jammed packing by quasi-static compression");
+  struct Opts {
+    std::string scene, output, resume;
+  };
+  auto o = std::make_shared<Opts>();
+  cmd->add_option("scene", o->scene, "Scene file (TOML)")->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", o->output, "Run file to write (HDF5)");
+  cmd->add_option("--resume", o->resume, "Continue an interrupted run from its last stored state");
+  return [o] {
+    if (!o->scene.empty()) (void)core::load_scene(o->scene);  // bad scenes fail with exit code 2
+    return not_built("generate", "the DEM engine, issue #3");
+  };
+}
+
+Runner add_analyze(CLI::App& app, const GlobalOptions&) {
+  app.add_subcommand("analyze", "Analyse the contact network of a packing");
+  return [] { return not_built("analyze", "contact-network analysis, issue #4"); };
+}
+
+Runner add_rigidity(CLI::App& app, const GlobalOptions&) {
+  app.add_subcommand("rigidity", "Rank of the equilibrium matrix and degree of force indeterminacy");
+  return [] { return not_built("rigidity", "rigidity and indeterminacy, issue #6"); };
+}
+
+Runner add_indeterminacy(CLI::App& app, const GlobalOptions&) {
+  app.add_subcommand("indeterminacy", "Admissible force ranges of sampled contacts (Ipopt)");
+  return [] { return not_built("indeterminacy", "rigidity and indeterminacy, issue #6"); };
+}
+
+Runner add_report(CLI::App& app, const GlobalOptions&) {
+  app.add_subcommand("report", "Figures and a summary of a run");
+  return [] { return not_built("report", "reports, issue #7"); };
+}
+
+Runner add_bench(CLI::App& app, const GlobalOptions&) {
+  app.add_subcommand("bench", "Benchmarks against LAMMPS");
+  return [] { return not_built("bench", "the DEM engine, issue #3"); };
+}
+
+}  // namespace jamkit::apps

@@ -1,0 +1,34 @@
+// The jamkit command's subcommands. Each add_* registers its options on the CLI11 app and
+// returns the function that runs it once parsing is done (returning the exit code).
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+#include "jamkit/core/progress.hpp"
+
+namespace jamkit::apps {
+
+struct GlobalOptions {
+  bool quiet = false;
+  bool verbose = false;
+  core::Verbosity verbosity() const {
+    return quiet ? core::Verbosity::quiet : verbose ? core::Verbosity::verbose : core::Verbosity::normal;
+  }
+};
+
+using Runner = std::function<int()>;
+
+Runner add_generate(CLI::App& app, const GlobalOptions& g);
+Runner add_analyze(CLI::App& app, const GlobalOptions& g);
+Runner add_rigidity(CLI::App& app, const GlobalOptions& g);
+Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g);
+Runner add_report(CLI::App& app, const GlobalOptions& g);
+Runner add_bench(CLI::App& app, const GlobalOptions& g);
+Runner add_info(CLI::App& app, const GlobalOptions& g);
+
+// Prints the one line a not-yet-built subcommand gives, and returns exit code 1.
+int not_built(const char* command, const char* issue);
+
+}  // namespace jamkit::apps

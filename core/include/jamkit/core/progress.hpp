@@ -1,0 +1,38 @@
+// jamkit::core::Progress — progress for long work: a bar on a terminal, periodic plain lines
+// otherwise (logs, CI), nothing with quiet.
+//
+//   core::Progress bar("generate", total_states, core::Verbosity::normal);
+//   bar.update(k, fmt::format("<xi_n> = {:.2e}", xi));
+//   bar.finish("12 states");
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <string>
+
+namespace jamkit::core {
+
+enum class Verbosity { quiet, normal, verbose };
+
+class Progress {
+ public:
+  // total = 0 when unknown (shows a counter instead of a bar).
+  Progress(std::string label, std::size_t total, Verbosity v, double line_interval_s = 10.0);
+  ~Progress();
+  Progress(const Progress&) = delete;
+  Progress& operator=(const Progress&) = delete;
+
+  void update(std::size_t done, const std::string& message = "");
+  void finish(const std::string& message = "");
+
+ private:
+  std::string label_;
+  std::size_t total_;
+  Verbosity verbosity_;
+  double interval_s_;
+  bool tty_;
+  bool finished_ = false;
+  std::chrono::steady_clock::time_point start_, last_line_;
+};
+
+}  // namespace jamkit::core

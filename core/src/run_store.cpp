@@ -1,0 +1,515 @@
+// HDF5 backend of the run store. The only file of jamkit::core that includes hdf5.h.
+#include "jamkit/core/run_store.hpp"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <charconv>
+#include <chrono>
+#include <cstring>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+
+#include <fmt/format.h>
+
+#include "jamkit/core/error.hpp"
+#include "jamkit/version.hpp"
+
+namespace jamkit::core {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kFormatVersion = 1;
+
+// RAII for an hid_t with its close function.
+class Handle {
+ public:
+  Handle() = default;
+  Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  Handle(Handle&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = H5I_INVALID_HID; }
+  Handle& operator=(Handle&& o) noexcept {
+    reset();
+    id_ = o.id_;
+    close_ = o.close_;
+    o.id_ = H5I_INVALID_HID;
+    return *this;
+  }
+  ~Handle() { reset(); }
+  void reset() {
+    if (id_ >= 0 && close_) close_(id_);
+    id_ = H5I_INVALID_HID;
+  }
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+  herr_t (*close_)(hid_t) = nullptr;
+};
+
+void silence_hdf5() {
+  static const bool once = [] {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    return true;
+  }();
+  (void)once;
+}
+
+[[noreturn]] void write_failure(const std::string& path, const std::string& what) {
+  throw std::runtime_error(fmt::format("{}: HDF5 write failed: {}", path, what));
+}
+
+void check(herr_t status, const std::string& path, const std::string& what) {
+  if (status < 0) write_failure(path, what);
+}
+
+Handle create_group(hid_t parent, const std::string& name, const std::string& path) {
+  hid_t g = H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (g < 0) write_failure(path, "create group " + name);
+  return {g, H5Gclose};
+}
+
+template <class T>
+hid_t native_type();
+template <>
+hid_t native_type<double>() { return H5T_NATIVE_DOUBLE; }
+template <>
+hid_t native_type<std::int32_t>() { return H5T_NATIVE_INT32; }
+template <>
+hid_t native_type<std::int64_t>() { return H5T_NATIVE_INT64; }
+
+template <class T>
+void write_dataset(hid_t parent, const std::string& name, const std::vector<T>& v,
+                   const std::string& path) {
+  hsize_t dims[1] = {static_cast<hsize_t>(v.size())};
+  Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose);
+  Handle ds(H5Dcreate2(parent, name.c_str(), native_type<T>(), space.get(), H5P_DEFAULT,
+                       H5P_DEFAULT, H5P_DEFAULT),
+            H5Dclose);
+  if (!ds.valid()) write_failure(path, "create dataset " + name);
+  if (!v.empty())
+    check(H5Dwrite(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), path,
+          "write dataset " + name);
+}
+
+template <class T>
+void write_attr(hid_t obj, const std::string& name, T value, const std::string& path) {
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+  Handle a(H5Acreate2(obj, name.c_str(), native_type<T>(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+           H5Aclose);
+  if (!a.valid()) write_failure(path, "create attribute " + name);
+  check(H5Awrite(a.get(), native_type<T>(), &value), path, "write attribute " + name);
+}
+
+void write_string_attr(hid_t obj, const std::string& name, const std::string& value,
+                       const std::string& path) {
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type.get(), H5T_VARIABLE);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+  Handle a(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+           H5Aclose);
+  if (!a.valid()) write_failure(path, "create attribute " + name);
+  const char* p = value.c_str();
+  check(H5Awrite(a.get(), type.get(), &p), path, "write attribute " + name);
+}
+
+void fsync_path(const fs::path& p) {
+  int fd = ::open(p.c_str(), O_RDONLY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+// Applies `modify` to a copy of `path` (or a new file when `fresh`), then renames the copy over
+// the original: a crash at any moment leaves either the old or the new complete file.
+void atomic_update(const std::string& path, bool fresh, const std::function<void(hid_t)>& modify) {
+  silence_hdf5();
+  const fs::path target(path);
+  const fs::path tmp = fs::path(path + ".partial");
+  std::error_code ec;
+  fs::remove(tmp, ec);
+  hid_t f;
+  if (fresh || !fs::exists(target)) {
+    f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  } else {
+    fs::copy_file(target, tmp, fs::copy_options::overwrite_existing);
+    f = H5Fopen(tmp.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  }
+  if (f < 0) write_failure(path, "cannot open " + tmp.string() + " for writing");
+  try {
+    Handle file(f, H5Fclose);
+    modify(file.get());
+    check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), path, "flush");
+  } catch (...) {
+    fs::remove(tmp, ec);
+    throw;
+  }
+  fsync_path(tmp);
+  fs::rename(tmp, target);
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  fsync_path(dir);
+}
+
+// ---- reading ----
+
+class Reader {
+ public:
+  explicit Reader(std::string path) : path_(std::move(path)) {
+    silence_hdf5();
+    if (!fs::exists(path_)) throw InputError(path_, 0, "", "", "no such file");
+    if (H5Fis_hdf5(path_.c_str()) <= 0)
+      throw InputError(path_, 0, "", "", "not an HDF5 file, or truncated");
+    hid_t f = H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f < 0) throw InputError(path_, 0, "", "", "cannot open as HDF5 (corrupt or truncated)");
+    file_ = Handle(f, H5Fclose);
+  }
+  hid_t file() const { return file_.get(); }
+  const std::string& path() const { return path_; }
+
+  bool has_link(hid_t parent, const std::string& name) const {
+    return H5Lexists(parent, name.c_str(), H5P_DEFAULT) > 0;
+  }
+
+  Handle open_group(hid_t parent, const std::string& name, const std::string& field) const {
+    if (!has_link(parent, name)) throw InputError(path_, 0, field, "", "missing group");
+    hid_t g = H5Gopen2(parent, name.c_str(), H5P_DEFAULT);
+    if (g < 0) throw InputError(path_, 0, field, "", "not a readable group");
+    return {g, H5Gclose};
+  }
+
+  template <class T>
+  std::vector<T> dataset(hid_t parent, const std::string& name, const std::string& field) const {
+    if (!has_link(parent, name)) throw InputError(path_, 0, field, "", "missing dataset");
+    Handle ds(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!ds.valid()) throw InputError(path_, 0, field, "", "not a readable dataset");
+    Handle space(H5Dget_space(ds.get()), H5Sclose);
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    if (rank != 1)
+      throw InputError(path_, 0, field, fmt::format("rank {}", rank), "expected a 1-D dataset");
+    hsize_t n = 0;
+    H5Sget_simple_extent_dims(space.get(), &n, nullptr);
+    Handle type(H5Dget_type(ds.get()), H5Tclose);
+    const H5T_class_t cls = H5Tget_class(type.get());
+    if (cls != H5T_INTEGER && cls != H5T_FLOAT)
+      throw InputError(path_, 0, field, "", "expected a numeric dataset");
+    std::vector<T> v(n);
+    if (n > 0 && H5Dread(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+      throw InputError(path_, 0, field, "", "dataset cannot be read (truncated or corrupt file?)");
+    return v;
+  }
+
+  std::optional<double> attr_double(hid_t obj, const std::string& name) const {
+    if (H5Aexists(obj, name.c_str()) <= 0) return std::nullopt;
+    Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
+    Handle space(H5Aget_space(a.get()), H5Sclose);
+    if (H5Sget_simple_extent_npoints(space.get()) != 1) return std::nullopt;
+    Handle type(H5Aget_type(a.get()), H5Tclose);
+    const H5T_class_t cls = H5Tget_class(type.get());
+    if (cls != H5T_INTEGER && cls != H5T_FLOAT) return std::nullopt;
+    double v = 0.0;
+    if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) return std::nullopt;
+    return v;
+  }
+
+  double required_attr(hid_t obj, const std::string& name, const std::string& field) const {
+    if (H5Aexists(obj, name.c_str()) <= 0) throw InputError(path_, 0, field, "", "missing attribute");
+    auto v = attr_double(obj, name);
+    if (!v) throw InputError(path_, 0, field, "", "expected a numeric scalar attribute");
+    return *v;
+  }
+
+  std::optional<std::string> attr_string(hid_t obj, const std::string& name) const {
+    if (H5Aexists(obj, name.c_str()) <= 0) return std::nullopt;
+    Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
+    Handle type(H5Aget_type(a.get()), H5Tclose);
+    if (H5Tget_class(type.get()) != H5T_STRING) return std::nullopt;
+    Handle space(H5Aget_space(a.get()), H5Sclose);
+    if (H5Sget_simple_extent_npoints(space.get()) != 1) return std::nullopt;
+    if (H5Tis_variable_str(type.get()) > 0) {
+      Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+      H5Tset_size(mem.get(), H5T_VARIABLE);
+      H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
+      char* p = nullptr;
+      if (H5Aread(a.get(), mem.get(), &p) < 0) return std::nullopt;
+      std::string s = p ? p : "";
+      H5free_memory(p);
+      return s;
+    }
+    const std::size_t n = H5Tget_size(type.get());
+    std::string s(n, '\0');
+    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.get(), n);
+    if (H5Aread(a.get(), mem.get(), s.data()) < 0) return std::nullopt;
+    s.resize(std::strlen(s.c_str()));
+    return s;
+  }
+
+  std::vector<std::string> child_names(hid_t group) const {
+    std::vector<std::string> names;
+    H5Literate(
+        group, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+        [](hid_t, const char* name, const H5L_info_t*, void* op) -> herr_t {
+          static_cast<std::vector<std::string>*>(op)->emplace_back(name);
+          return 0;
+        },
+        &names);
+    return names;
+  }
+
+ private:
+  std::string path_;
+  Handle file_;
+};
+
+std::size_t count_states(const Reader& r) {
+  if (!r.has_link(r.file(), "states")) return 0;
+  Handle states = r.open_group(r.file(), "states", "/states");
+  const auto names = r.child_names(states.get());
+  // Names are unique, so all of them in [0, n) means exactly 0..n-1.
+  for (const auto& n : names) {
+    std::size_t k = 0;
+    auto [p, ec] = std::from_chars(n.data(), n.data() + n.size(), k);
+    if (ec != std::errc() || p != n.data() + n.size() || k >= names.size())
+      throw InputError(r.path(), 0, "/states/" + n, "",
+                       "state groups must be named 0, 1, ..., n-1 in order of compression");
+  }
+  return names.size();
+}
+
+}  // namespace
+
+Provenance Provenance::current(std::uint64_t seed) {
+  Provenance p;
+  p.version = kVersion;
+  p.git_hash = kGitHash;
+  p.seed = seed;
+  return p;
+}
+
+RunWriter RunWriter::create(const std::string& path, const std::string& scene_text,
+                            const Provenance& prov) {
+  atomic_update(path, true, [&](hid_t f) {
+    write_string_attr(f, "scene", scene_text, path);
+    write_string_attr(f, "format", "jamkit-run", path);
+    write_attr<std::int64_t>(f, "format_version", kFormatVersion, path);
+    write_string_attr(f, "jamkit_version", prov.version, path);
+    write_string_attr(f, "git_hash", prov.git_hash, path);
+    write_attr<std::int64_t>(f, "seed", static_cast<std::int64_t>(prov.seed), path);
+    write_string_attr(f, "units", prov.units, path);
+    create_group(f, "states", path);
+  });
+  return RunWriter(path, 0);
+}
+
+RunWriter RunWriter::open_existing(const std::string& path) {
+  Reader r(path);
+  return RunWriter(path, count_states(r));
+}
+
+void RunWriter::append_state(const Packing& p, const StateInfo& info) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string name = std::to_string(n_states_);
+  atomic_update(path_, false, [&](hid_t f) {
+    Handle states = H5Lexists(f, "states", H5P_DEFAULT) > 0
+                        ? Handle(H5Gopen2(f, "states", H5P_DEFAULT), H5Gclose)
+                        : create_group(f, "states", path_);
+    Handle g = create_group(states.get(), name, path_);
+    const hid_t gid = g.get();
+    write_dataset(gid, "x", p.x, path_);
+    write_dataset(gid, "y", p.y, path_);
+    write_dataset(gid, "radius", p.radius, path_);
+    write_dataset(gid, "angle", p.angle.empty() ? std::vector<double>(p.size(), 0.0) : p.angle, path_);
+    if (!p.vx.empty()) write_dataset(gid, "vx", p.vx, path_);
+    if (!p.vy.empty()) write_dataset(gid, "vy", p.vy, path_);
+    if (!p.omega.empty()) write_dataset(gid, "omega", p.omega, path_);
+    Handle c = create_group(gid, "contacts", path_);
+    const std::size_t nc = p.contacts.size();
+    std::vector<std::int32_t> ci(nc), cj(nc);
+    std::vector<double> fn(nc), ft(nc), ov(nc), bx(nc), by(nc), sp(nc);
+    for (std::size_t k = 0; k < nc; ++k) {
+      const Contact& q = p.contacts[k];
+      ci[k] = q.i, cj[k] = q.j, fn[k] = q.fn, ft[k] = q.ft, ov[k] = q.overlap;
+      bx[k] = q.branch_x, by[k] = q.branch_y, sp[k] = q.spring;
+    }
+    write_dataset(c.get(), "i", ci, path_);
+    write_dataset(c.get(), "j", cj, path_);
+    write_dataset(c.get(), "fn", fn, path_);
+    write_dataset(c.get(), "ft", ft, path_);
+    write_dataset(c.get(), "overlap", ov, path_);
+    write_dataset(c.get(), "branch_x", bx, path_);
+    write_dataset(c.get(), "branch_y", by, path_);
+    write_dataset(c.get(), "spring", sp, path_);
+    write_attr(gid, "Lx", p.box.lx, path_);
+    write_attr(gid, "Ly", p.box.ly, path_);
+    write_attr(gid, "mean_overlap", info.mean_overlap, path_);
+    write_attr(gid, "packing_fraction", info.packing_fraction, path_);
+    write_attr(gid, "max_residual", info.max_residual, path_);
+    write_attr(gid, "max_torque_residual", info.max_torque_residual, path_);
+    write_attr(gid, "tol", info.tol, path_);
+    write_attr(gid, "mean_fn", info.mean_fn, path_);
+    write_attr(gid, "friction", p.friction, path_);
+    write_attr<std::int64_t>(gid, "steps", info.steps, path_);
+    write_attr<std::int64_t>(gid, "total_steps", info.total_steps, path_);
+    write_attr(gid, "wall_s", info.wall_s, path_);
+    write_attr(gid, "total_wall_s", info.total_wall_s, path_);
+    write_attr<std::int64_t>(gid, "n_particles", static_cast<std::int64_t>(p.size()), path_);
+    write_attr<std::int64_t>(gid, "n_contacts", static_cast<std::int64_t>(nc), path_);
+    write_string_attr(gid, "termination", info.termination, path_);
+    for (const auto& [k, v] : info.extra) write_attr(gid, k, v, path_);
+  });
+  ++n_states_;
+  write_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+RunReader::RunReader(std::string path) : path_(std::move(path)) {
+  Reader r(path_);
+  n_states_ = count_states(r);
+}
+
+std::string RunReader::scene_text() const {
+  Reader r(path_);
+  return r.attr_string(r.file(), "scene").value_or("");
+}
+
+std::optional<Provenance> RunReader::provenance() const {
+  Reader r(path_);
+  auto v = r.attr_string(r.file(), "jamkit_version");
+  if (!v) return std::nullopt;
+  Provenance p;
+  p.version = *v;
+  p.git_hash = r.attr_string(r.file(), "git_hash").value_or("");
+  p.seed = static_cast<std::uint64_t>(r.attr_double(r.file(), "seed").value_or(0.0));
+  p.units = r.attr_string(r.file(), "units").value_or("");
+  return p;
+}
+
+StoredState RunReader::read_state(std::size_t k) const {
+  if (k >= n_states_)
+    throw InputError(path_, 0, "state", std::to_string(k),
+                     n_states_ == 0 ? std::string("the run holds no state")
+                                    : fmt::format("the run holds states 0..{}", n_states_ - 1));
+  Reader r(path_);
+  const std::string base = fmt::format("/states/{}", k);
+  Handle states = r.open_group(r.file(), "states", "/states");
+  Handle g = r.open_group(states.get(), std::to_string(k), base);
+  const hid_t gid = g.get();
+  StoredState s;
+  Packing& p = s.packing;
+  p.box.lx = r.required_attr(gid, "Lx", base + "@Lx");
+  p.box.ly = r.required_attr(gid, "Ly", base + "@Ly");
+  p.x = r.dataset<double>(gid, "x", base + "/x");
+  p.y = r.dataset<double>(gid, "y", base + "/y");
+  p.radius = r.dataset<double>(gid, "radius", base + "/radius");
+  p.angle = r.dataset<double>(gid, "angle", base + "/angle");
+  for (auto [name, vec] : {std::pair{"vx", &p.vx}, std::pair{"vy", &p.vy}, std::pair{"omega", &p.omega}})
+    if (r.has_link(gid, name)) *vec = r.dataset<double>(gid, name, base + "/" + name);
+  Handle c = r.open_group(gid, "contacts", base + "/contacts");
+  const std::string cb = base + "/contacts/";
+  const auto ci = r.dataset<std::int64_t>(c.get(), "i", cb + "i");
+  const auto cj = r.dataset<std::int64_t>(c.get(), "j", cb + "j");
+  const auto fn = r.dataset<double>(c.get(), "fn", cb + "fn");
+  const auto ft = r.dataset<double>(c.get(), "ft", cb + "ft");
+  const auto ov = r.dataset<double>(c.get(), "overlap", cb + "overlap");
+  const std::size_t nc = ci.size();
+  auto optional = [&](const char* name) {
+    return r.has_link(c.get(), name) ? r.dataset<double>(c.get(), name, cb + name) : std::vector<double>{};
+  };
+  const auto bx = optional("branch_x"), by = optional("branch_y"), sp = optional("spring");
+  for (auto [name, n] : {std::pair{"j", cj.size()}, std::pair{"fn", fn.size()}, std::pair{"ft", ft.size()},
+                         std::pair{"overlap", ov.size()}})
+    if (n != nc)
+      throw InputError(path_, 0, cb + name, fmt::format("{} entries", n),
+                       fmt::format("expected {} (as many as contacts/i)", nc));
+  for (auto [name, v] : {std::pair{"branch_x", &bx}, std::pair{"branch_y", &by}, std::pair{"spring", &sp}})
+    if (!v->empty() && v->size() != nc)
+      throw InputError(path_, 0, cb + name, fmt::format("{} entries", v->size()),
+                       fmt::format("expected {} (as many as contacts/i)", nc));
+  p.contacts.resize(nc);
+  const std::int64_t n = static_cast<std::int64_t>(p.x.size());
+  for (std::size_t q = 0; q < nc; ++q) {
+    for (auto [name, idx] : {std::pair{"i", ci[q]}, std::pair{"j", cj[q]}})
+      if (idx < 0 || idx >= n)
+        throw InputError(path_, 0, fmt::format("{}{}[{}]", cb, name, q), std::to_string(idx),
+                         fmt::format("particle index out of range [0, {})", n));
+    Contact& ct = p.contacts[q];
+    ct.i = static_cast<std::int32_t>(ci[q]);
+    ct.j = static_cast<std::int32_t>(cj[q]);
+    ct.fn = fn[q], ct.ft = ft[q], ct.overlap = ov[q];
+    if (!sp.empty()) ct.spring = sp[q];
+    if (!bx.empty() && !by.empty()) {
+      ct.branch_x = bx[q], ct.branch_y = by[q];
+    }
+  }
+  if (bx.empty() || by.empty()) {
+    // Derive branch vectors from positions (minimum image); the stored overlap is kept.
+    for (auto& ct : p.contacts) {
+      const Vec2 d = p.box.minimum_image(p.x[ct.j] - p.x[ct.i], p.y[ct.j] - p.y[ct.i]);
+      ct.branch_x = d.x, ct.branch_y = d.y;
+    }
+  }
+  p.friction = r.attr_double(gid, "friction").value_or(kNaN);
+
+  StateInfo& in = s.info;
+  in.mean_overlap = r.required_attr(gid, "mean_overlap", base + "@mean_overlap");
+  in.packing_fraction = r.required_attr(gid, "packing_fraction", base + "@packing_fraction");
+  in.max_residual = r.required_attr(gid, "max_residual", base + "@max_residual");
+  in.tol = r.required_attr(gid, "tol", base + "@tol");
+  in.max_torque_residual = r.attr_double(gid, "max_torque_residual").value_or(kNaN);
+  in.mean_fn = r.attr_double(gid, "mean_fn").value_or(kNaN);
+  in.steps = static_cast<std::int64_t>(r.attr_double(gid, "steps").value_or(-1.0));
+  in.total_steps = static_cast<std::int64_t>(r.attr_double(gid, "total_steps").value_or(-1.0));
+  in.wall_s = r.attr_double(gid, "wall_s").value_or(kNaN);
+  in.total_wall_s = r.attr_double(gid, "total_wall_s").value_or(kNaN);
+  in.termination = r.attr_string(gid, "termination").value_or("");
+  validate_packing(p, path_ + ":" + base);
+  return s;
+}
+
+void write_named_arrays(const std::string& path, const std::string& group, const NamedArrays& a) {
+  atomic_update(path, false, [&](hid_t f) {
+    // Create intermediate groups, replacing the leaf.
+    Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+    H5Pset_create_intermediate_group(lcpl.get(), 1);
+    if (H5Lexists(f, group.c_str(), H5P_DEFAULT) > 0) H5Ldelete(f, group.c_str(), H5P_DEFAULT);
+    Handle g(H5Gcreate2(f, group.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    if (!g.valid()) write_failure(path, "create group " + group);
+    for (const auto& [k, v] : a.columns) write_dataset(g.get(), k, v, path);
+    for (const auto& [k, v] : a.attributes) write_attr(g.get(), k, v, path);
+    for (const auto& [k, v] : a.text_attributes) write_string_attr(g.get(), k, v, path);
+  });
+}
+
+NamedArrays read_named_arrays(const std::string& path, const std::string& group) {
+  Reader r(path);
+  if (H5Lexists(r.file(), group.c_str(), H5P_DEFAULT) <= 0)
+    throw InputError(path, 0, group, "", "missing group");
+  Handle g(H5Gopen2(r.file(), group.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!g.valid()) throw InputError(path, 0, group, "", "not a readable group");
+  NamedArrays a;
+  for (const auto& name : r.child_names(g.get()))
+    a.columns[name] = r.dataset<double>(g.get(), name, group + "/" + name);
+  const int na = H5Aget_num_attrs(g.get());
+  for (int k = 0; k < na; ++k) {
+    Handle at(H5Aopen_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, static_cast<hsize_t>(k),
+                             H5P_DEFAULT, H5P_DEFAULT),
+              H5Aclose);
+    char buf[256] = {0};
+    H5Aget_name(at.get(), sizeof buf, buf);
+    at.reset();
+    if (auto d = r.attr_double(g.get(), buf)) a.attributes[buf] = *d;
+    else if (auto s = r.attr_string(g.get(), buf)) a.text_attributes[buf] = *s;
+  }
+  return a;
+}
+
+}  // namespace jamkit::core

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The main job on the bundled default scene, end to end: install, build, generate, analyse, report.
+# Results go to results/default/ (run.h5, analysis.json, analysis.csv, report/).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/install-deps.sh
+scripts/build.sh
+out=results/default
+mkdir -p "$out"
+jk=build/apps/jamkit
+step() {  # runs one stage; a stage that is not built yet ends the job with a clear message
+  set +e; "$@"; rc=$?; set -e
+  if [[ $rc -ne 0 ]]; then
+    echo "run-default: stopped at '$*' (exit code $rc); the stages after it need it." >&2
+    exit $rc
+  fi
+}
+step "$jk" generate data/scenes/default.toml -o "$out/run.h5"
+step "$jk" analyze "$out/run.h5" --all --json "$out/analysis.json" --csv "$out/analysis.csv"
+step "$jk" report "$out/run.h5" -o "$out/report"
+echo "run-default: results in $out/ (report: $out/report/report.md)"

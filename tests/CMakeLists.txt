@@ -1,0 +1,26 @@
+# One Catch2 executable per module; every test case is registered with CTest except [slow]
+# (run those with: build/tests/<exe> "[slow]").
+include(Catch)
+
+add_library(jamkit_test_main OBJECT test_main.cpp)
+target_link_libraries(jamkit_test_main PUBLIC Catch2::Catch2)
+
+set(JAMKIT_TEST_DEFS
+  JAMKIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  JAMKIT_BINARY="$<TARGET_FILE:jamkit>"
+  JAMKIT_PYTHON="${JAMKIT_PYTHON}")
+
+function(jamkit_add_tests name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:jamkit_test_main>)
+  target_link_libraries(${name} PRIVATE Catch2::Catch2 jamkit_warnings ${T_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE ${JAMKIT_TEST_DEFS})
+  add_dependencies(${name} jamkit)
+  catch_discover_tests(${name} TEST_SPEC "~[slow]" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    PROPERTIES TIMEOUT 600)
+endfunction()
+
+jamkit_add_tests(jamkit_core_tests
+  SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp
+  LIBS jamkit::core)

@@ -1,0 +1,288 @@
+#include <catch2/catch.hpp>
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <random>
+#include <thread>
+
+#include "helpers.hpp"
+#include "jamkit/core/error.hpp"
+#include "jamkit/core/run_store.hpp"
+
+using namespace jamkit;
+using namespace jamkit::core;
+
+namespace {
+
+// A packing with arbitrary (not physical) but bit-pattern-rich values.
+Packing random_packing(std::uint64_t seed, int n, int nc) {
+  std::mt19937_64 rng(seed);
+  auto u = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  Packing p;
+  p.box = {10.0 + u(), 12.0 + u()};
+  for (int k = 0; k < n; ++k) {
+    p.x.push_back(u() * p.box.lx);
+    p.y.push_back(u() * p.box.ly);
+    p.radius.push_back(0.8 + 0.4 * u());
+    p.angle.push_back(u() * 6.28);
+    p.vx.push_back(u() - 0.5);
+    p.vy.push_back(u() - 0.5);
+    p.omega.push_back(u() - 0.5);
+  }
+  for (int k = 0; k < nc; ++k) {
+    Contact c;
+    c.i = static_cast<std::int32_t>(rng() % static_cast<unsigned>(n - 1));
+    c.j = c.i + 1 + static_cast<std::int32_t>(rng() % static_cast<unsigned>(n - 1 - c.i));
+    c.fn = u() * 1e-3;
+    c.ft = (u() - 0.5) * 1e-3;
+    c.overlap = u() * 1e-3;
+    c.branch_x = u();
+    c.branch_y = -u();
+    c.spring = (u() - 0.5) * 1e-3;
+    p.contacts.push_back(c);
+  }
+  p.friction = 0.5;
+  return p;
+}
+
+StateInfo some_info(int k) {
+  StateInfo in;
+  in.mean_overlap = 1e-5 * (k + 1);
+  in.packing_fraction = 0.84 + 1e-3 * k;
+  in.max_residual = 3e-9;
+  in.max_torque_residual = 1e-9;
+  in.tol = 1e-8;
+  in.mean_fn = 1e-5;
+  in.steps = 1000 + k;
+  in.total_steps = 5000 + k;
+  in.wall_s = 0.25;
+  in.total_wall_s = 1.5;
+  in.termination = "converged";
+  return in;
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+void require_same(const Packing& a, const Packing& b) {
+  REQUIRE(a.size() == b.size());
+  REQUIRE(a.contacts.size() == b.contacts.size());
+  CHECK(same_bits(a.box.lx, b.box.lx));
+  CHECK(same_bits(a.box.ly, b.box.ly));
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    REQUIRE(same_bits(a.x[k], b.x[k]));
+    REQUIRE(same_bits(a.y[k], b.y[k]));
+    REQUIRE(same_bits(a.radius[k], b.radius[k]));
+    REQUIRE(same_bits(a.angle[k], b.angle[k]));
+    REQUIRE(same_bits(a.vx[k], b.vx[k]));
+    REQUIRE(same_bits(a.vy[k], b.vy[k]));
+    REQUIRE(same_bits(a.omega[k], b.omega[k]));
+  }
+  for (std::size_t k = 0; k < a.contacts.size(); ++k) {
+    const Contact &p = a.contacts[k], &q = b.contacts[k];
+    REQUIRE(p.i == q.i);
+    REQUIRE(p.j == q.j);
+    REQUIRE(same_bits(p.fn, q.fn));
+    REQUIRE(same_bits(p.ft, q.ft));
+    REQUIRE(same_bits(p.overlap, q.overlap));
+    REQUIRE(same_bits(p.branch_x, q.branch_x));
+    REQUIRE(same_bits(p.branch_y, q.branch_y));
+    REQUIRE(same_bits(p.spring, q.spring));
+  }
+  CHECK(same_bits(a.friction, b.friction));
+}
+
+}  // namespace
+
+TEST_CASE("Packing -> HDF5 -> Packing round-trips bit for bit", "[unit]") {
+  test::TempDir dir;
+  const std::string path = dir.file("run.h5");
+  const std::string scene = "[system]\nn_particles = 50\n# comment with unicode: ξ\n";
+  auto w = RunWriter::create(path, scene, Provenance::current(42));
+  std::vector<Packing> ps;
+  for (int k = 0; k < 3; ++k) {
+    ps.push_back(random_packing(static_cast<std::uint64_t>(k), 50, 80 + k));
+    w.append_state(ps.back(), some_info(k));
+  }
+  CHECK(w.n_states() == 3);
+  RunReader r(path);
+  REQUIRE(r.n_states() == 3);
+  CHECK(r.scene_text() == scene);
+  const auto prov = r.provenance();
+  REQUIRE(prov.has_value());
+  CHECK(prov->seed == 42);
+  CHECK_FALSE(prov->git_hash.empty());
+  for (int k = 0; k < 3; ++k) {
+    const StoredState s = r.read_state(static_cast<std::size_t>(k));
+    require_same(ps[static_cast<std::size_t>(k)], s.packing);
+    const StateInfo e = some_info(k);
+    CHECK(same_bits(s.info.mean_overlap, e.mean_overlap));
+    CHECK(same_bits(s.info.packing_fraction, e.packing_fraction));
+    CHECK(same_bits(s.info.max_residual, e.max_residual));
+    CHECK(s.info.steps == e.steps);
+    CHECK(s.info.total_steps == e.total_steps);
+    CHECK(s.info.termination == "converged");
+  }
+  // An empty state (no contacts) round-trips too.
+  Packing empty = random_packing(9, 5, 0);
+  w.append_state(empty, some_info(3));
+  require_same(empty, RunReader(path).read_state(3).packing);
+  // Appending after reopening continues the numbering.
+  auto w2 = RunWriter::open_existing(path);
+  CHECK(w2.n_states() == 4);
+  w2.append_state(ps[0], some_info(4));
+  CHECK(RunReader(path).n_states() == 5);
+  CHECK_FALSE(std::filesystem::exists(path + ".partial"));
+}
+
+TEST_CASE("a run file is readable by h5py with only the names of SPEC.md", "[unit]") {
+  test::TempDir dir;
+  const std::string path = dir.file("run.h5");
+  auto w = RunWriter::create(path, "[system]\nn_particles = 20\n", Provenance::current(1));
+  const Packing p = random_packing(3, 20, 30);
+  w.append_state(p, some_info(0));
+  w.append_state(random_packing(4, 20, 31), some_info(1));
+  const std::string script =
+      std::string(JAMKIT_SOURCE_DIR) + "/tests/python/check_run_file.py";
+  const auto r = test::run_command(std::string(JAMKIT_PYTHON) + " " + script + " " + path +
+                                   " 2 20 30 31");
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+}
+
+TEST_CASE("a file written by a user's own h5py script with only the fixed names is read",
+          "[unit]") {
+  test::TempDir dir;
+  const std::string path = dir.file("user.h5");
+  const std::string script = std::string(JAMKIT_SOURCE_DIR) + "/tests/python/write_minimal_run.py";
+  const auto w = test::run_command(std::string(JAMKIT_PYTHON) + " " + script + " " + path);
+  INFO(w.output);
+  REQUIRE(w.exit_code == 0);
+  RunReader r(path);
+  REQUIRE(r.n_states() == 1);
+  CHECK_FALSE(r.provenance().has_value());
+  const auto s = r.read_state(0);
+  REQUIRE(s.packing.size() == 3);
+  REQUIRE(s.packing.contacts.size() == 2);
+  // Branch vectors are derived by minimum image when the file does not store them:
+  // disks 1 (x = 9.5) and 2 (x = 0.5) in a box of 10 are 1.0 apart across the boundary.
+  CHECK(s.packing.contacts[1].branch_x == Approx(1.0));
+  CHECK(s.packing.contacts[0].fn == 0.5);  // float32 in the file, exact in double
+  CHECK(std::isnan(s.packing.friction));
+  CHECK(s.info.tol == Approx(1e-8));
+}
+
+TEST_CASE("a writer killed at any moment leaves every completed state readable", "[unit]") {
+  test::TempDir dir;
+  const std::string path = dir.file("run.h5");
+  // Kill the writer at several moments; each time, every state it reported complete is read.
+  for (int trial = 0; trial < 6; ++trial) {
+    int fds[2];
+    REQUIRE(::pipe(fds) == 0);
+    const pid_t pid = ::fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+      ::close(fds[0]);
+      auto w = RunWriter::create(path, "scene", Provenance::current(1));
+      for (int k = 0;; ++k) {
+        w.append_state(random_packing(static_cast<std::uint64_t>(k), 2000, 4000), some_info(k));
+        const char byte = 1;
+        if (::write(fds[1], &byte, 1) != 1) ::_exit(1);
+      }
+    }
+    ::close(fds[1]);
+    // Wait for 1 + trial completed states, then kill at a trial-dependent moment mid-write.
+    int done = 0;
+    char byte;
+    while (done < 1 + trial && ::read(fds[0], &byte, 1) == 1) ++done;
+    std::this_thread::sleep_for(std::chrono::microseconds(300 * trial));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    while (::read(fds[0], &byte, 1) == 1) ++done;  // states completed before the kill landed
+    ::close(fds[0]);
+    RunReader r(path);
+    INFO("trial " << trial << ", completed " << done);
+    REQUIRE(r.n_states() >= static_cast<std::size_t>(done));
+    for (std::size_t k = 0; k < r.n_states(); ++k) {
+      const auto s = r.read_state(k);
+      CHECK(s.packing.size() == 2000);
+      CHECK(s.info.steps == 1000 + static_cast<std::int64_t>(k));
+    }
+    std::filesystem::remove(path + ".partial");
+  }
+}
+
+TEST_CASE("malformed and truncated files are rejected with a clear error", "[unit]") {
+  test::TempDir dir;
+  SECTION("not HDF5") {
+    test::write_text(dir.file("x.h5"), "this is not an hdf5 file");
+    REQUIRE_THROWS_WITH(RunReader(dir.file("x.h5")), Catch::Contains("not an HDF5 file"));
+  }
+  SECTION("missing file") {
+    REQUIRE_THROWS_WITH(RunReader(dir.file("none.h5")), Catch::Contains("no such file"));
+  }
+  SECTION("truncated") {
+    const std::string path = dir.file("t.h5");
+    auto w = RunWriter::create(path, "scene", Provenance::current(1));
+    w.append_state(random_packing(1, 3000, 6000), some_info(0));
+    const auto size = std::filesystem::file_size(path);
+    std::filesystem::resize_file(path, size / 2);
+    REQUIRE_THROWS_AS([&] {
+      RunReader r(path);
+      for (std::size_t k = 0; k < r.n_states(); ++k) (void)r.read_state(k);
+    }(), InputError);
+  }
+  SECTION("missing dataset, wrong sizes, bad state names") {
+    const std::string script = std::string(JAMKIT_SOURCE_DIR) + "/tests/python/write_minimal_run.py";
+    for (const char* flaw : {"no_radius", "short_fn", "bad_index", "bad_name", "nan_x", "no_lx"}) {
+      INFO(flaw);
+      const std::string path = dir.file(std::string(flaw) + ".h5");
+      const auto w = test::run_command(std::string(JAMKIT_PYTHON) + " " + script + " " + path +
+                                       " " + flaw);
+      REQUIRE(w.exit_code == 0);
+      try {
+        RunReader r(path);
+        for (std::size_t k = 0; k < r.n_states(); ++k) (void)r.read_state(k);
+        FAIL("accepted a malformed file");
+      } catch (const InputError& e) {
+        const std::string expect = std::string(flaw) == "no_radius"   ? "/states/0/radius"
+                                   : std::string(flaw) == "short_fn"  ? "contacts/fn"
+                                   : std::string(flaw) == "bad_index" ? "contacts/j[1] = 5"
+                                   : std::string(flaw) == "bad_name"  ? "/states/zero"
+                                   : std::string(flaw) == "nan_x"     ? "x[0] = nan"
+                                                                      : "Lx";
+        CHECK_THAT(e.what(), Catch::Contains(expect));
+        CHECK_THAT(e.what(), Catch::Contains(path));
+      }
+    }
+  }
+  SECTION("reading a state that does not exist") {
+    const std::string path = dir.file("r.h5");
+    RunWriter::create(path, "scene", Provenance::current(1));
+    REQUIRE_THROWS_WITH(RunReader(path).read_state(0), Catch::Contains("holds no state"));
+  }
+}
+
+TEST_CASE("named arrays go into a group of a run file without disturbing its states", "[unit]") {
+  test::TempDir dir;
+  const std::string path = dir.file("run.h5");
+  auto w = RunWriter::create(path, "scene", Provenance::current(1));
+  w.append_state(random_packing(1, 10, 12), some_info(0));
+  NamedArrays a;
+  a.columns["edges"] = {0.0, 0.5, 1.0};
+  a.columns["counts"] = {3.0, 4.0};
+  a.attributes["n"] = 7.0;
+  a.text_attributes["kind"] = "linear";
+  write_named_arrays(path, "/analysis/0/hist_fn", a);
+  write_named_arrays(path, "/analysis/0/hist_fn", a);  // replacing is fine
+  const NamedArrays b = read_named_arrays(path, "/analysis/0/hist_fn");
+  CHECK(b.columns.at("edges") == a.columns.at("edges"));
+  CHECK(b.columns.at("counts") == a.columns.at("counts"));
+  CHECK(b.attributes.at("n") == 7.0);
+  CHECK(b.text_attributes.at("kind") == "linear");
+  CHECK(RunReader(path).n_states() == 1);
+}
