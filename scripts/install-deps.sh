@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libsuitesparse-dev coinor-libipopt-dev libgsl-dev libhdf5-dev
-  catch2 libcli11-dev libtomlplusplus-dev libfmt-dev
+  catch2 libcli11-dev libtomlplusplus-dev libfmt-dev nlohmann-json3-dev
   python3 python3-numpy python3-h5py python3-matplotlib
 )
 # Optional peers for benchmarks (not needed to build or test): lammps.

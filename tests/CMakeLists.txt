@@ -24,3 +24,7 @@ endfunction()
 jamkit_add_tests(jamkit_core_tests
   SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp
   LIBS jamkit::core)
+
+jamkit_add_tests(jamkit_network_tests
+  SOURCES network/test_rattlers.cpp
+  LIBS jamkit::network)
