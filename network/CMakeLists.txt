@@ -1,5 +1,6 @@
 add_library(jamkit_network
   src/rattlers.cpp
+  src/fits.cpp
 )
 add_library(jamkit::network ALIAS jamkit_network)
 target_include_directories(jamkit_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

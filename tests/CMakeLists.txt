@@ -27,4 +27,9 @@ jamkit_add_tests(jamkit_core_tests
 
 jamkit_add_tests(jamkit_network_tests
   SOURCES network/test_rattlers.cpp
+    network/test_fits.cpp
   LIBS jamkit::network)
+
+jamkit_add_tests(jamkit_solvers_tests
+  SOURCES solvers/test_least_squares.cpp
+  LIBS jamkit::solvers)
