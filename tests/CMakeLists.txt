@@ -28,7 +28,11 @@ jamkit_add_tests(jamkit_core_tests
 jamkit_add_tests(jamkit_network_tests
   SOURCES network/test_rattlers.cpp
     network/test_fits.cpp
-  LIBS jamkit::network)
+    network/test_fits_json.cpp
+    ${CMAKE_SOURCE_DIR}/apps/fit_json.cpp
+  LIBS jamkit::network fmt::fmt)
+# apps/fit_json.cpp is compiled into the network tests (the jamkit executable is not a library).
+target_include_directories(jamkit_network_tests PRIVATE ${CMAKE_SOURCE_DIR}/apps)
 
 jamkit_add_tests(jamkit_solvers_tests
   SOURCES solvers/test_least_squares.cpp
