@@ -111,8 +111,8 @@ double fn_moment_unnormalised(double nu, double b, double w, double delta, int k
 }
 
 int automatic_bins(std::size_t n) {
-  const double rice = 2.0 * std::cbrt(static_cast<double>(n));
-  return std::clamp(static_cast<int>(std::ceil(rice)), 8, 100);
+  // Half the Rice rule: at the paper's ~28,000 contacts more bins only add bias (docs/benchmarks.md).
+  return std::clamp(static_cast<int>(std::ceil(std::cbrt(static_cast<double>(n)))), 8, 100);
 }
 
 // The bins that enter a fit, their density, and weights 1/variance (docs/fits.md, Weights).
@@ -121,18 +121,24 @@ struct FitData {
   std::size_t nonempty = 0;
 };
 
-FitData fit_data(const Histogram& h, EmptyBins rule) {
+FitData fit_data(const Histogram& h, const FitOptions& o) {
   FitData d;
   const double n = static_cast<double>(h.n_samples);
   for (std::size_t i = 0; i + 1 < h.edges.size(); ++i) {
     const double width = h.edges[i + 1] - h.edges[i];
     const double c = h.counts[i];
-    if (c == 0.0 && rule == EmptyBins::drop) continue;
-    const double var_counts = std::max(c, 1.0);  // Poisson variance; one count for an empty bin
+    double data_counts = c, var_counts = c;
+    if (o.variance == BinVariance::mighell) {
+      data_counts = c + std::min(c, 1.0);
+      var_counts = c + 1.0;
+    } else {
+      if (c == 0.0 && o.empty_bins == EmptyBins::drop) continue;
+      var_counts = std::max(c, 1.0);  // Poisson variance; one count for an empty bin
+    }
     const double sigma = std::sqrt(var_counts) / (n * width);
     d.lo.push_back(h.edges[i]);
     d.width.push_back(width);
-    d.density.push_back(h.density[i]);
+    d.density.push_back(data_counts / (n * width));
     d.weight.push_back(1.0 / (sigma * sigma));
     if (c > 0.0) ++d.nonempty;
   }
@@ -438,7 +444,7 @@ FnFitReport fit_normal_forces(std::span<const double> fn_normalized, const FitOp
                            : *std::max_element(fn_normalized.begin(), fn_normalized.end()) * (1.0 + 1e-12);
   rep.bins_used = bins;
   rep.histogram = density_histogram(fn_normalized, bins, upper);
-  const FitData data = fit_data(rep.histogram, options.empty_bins);
+  const FitData data = fit_data(rep.histogram, options);
   if (data.nonempty < 6 || data.lo.size() < 6) return give_up("insufficient_data");
   const double sigma = population_sigma(fn_normalized);
 
@@ -501,7 +507,7 @@ FnFitReport fit_normal_forces(std::span<const double> fn_normalized, const FitOp
     for (int r = 0; r < options.bootstrap_resamples; ++r) {
       const auto res = resample(fn_normalized, rng);
       const Histogram h = density_histogram(res, bins, upper);
-      const FitData d = fit_data(h, options.empty_bins);
+      const FitData d = fit_data(h, options);
       if (d.lo.size() < 6) continue;
       const Solve s = solve_fn(d, std::nullopt, free.value, options.max_iterations);
       if (s.rep.converged) values.push_back(s.value);
@@ -574,7 +580,7 @@ FtFitReport fit_tangential_forces(std::span<const double> ft_normalized, const F
                            : *std::max_element(ft_normalized.begin(), ft_normalized.end()) * (1.0 + 1e-12);
   rep.bins_used = bins;
   rep.histogram = density_histogram(ft_normalized, bins, upper);
-  const FitData data = fit_data(rep.histogram, options.empty_bins);
+  const FitData data = fit_data(rep.histogram, options);
   if (data.nonempty < 2 || data.lo.size() < 2) return give_up("insufficient_data");
 
   // Start: the best of a coarse grid over b (a one-dimensional problem: a grid is cheap and sure).
@@ -603,7 +609,7 @@ FtFitReport fit_tangential_forces(std::span<const double> ft_normalized, const F
     std::vector<std::array<double, 5>> values;
     for (int r = 0; r < options.bootstrap_resamples; ++r) {
       const auto res = resample(ft_normalized, rng);
-      const FitData d = fit_data(density_histogram(res, bins, upper), options.empty_bins);
+      const FitData d = fit_data(density_histogram(res, bins, upper), options);
       if (d.lo.size() < 2) continue;
       const FtSolve bs = solve_ft(d, rep.b, options.max_iterations);
       if (bs.rep.converged) values.push_back({bs.rep.parameters[0], 0, 0, 0, 0});

@@ -99,7 +99,9 @@ TEST_CASE("model comparison picks the exponential for exponential data", "[netwo
   CHECK(rep.gaussian.delta_aic > 20.0);  // decisive (Burnham & Anderson: > 10)
   CHECK(rep.preferred != "gaussian");
   CHECK(rep.exponential.chi2_red < 2.0);
-  CHECK(std::abs(rep.free.value.delta - 1.0) < 0.1);
+  // For exponential data b runs to its lower bound, where b, w and N are nearly degenerate: the
+  // free delta is loosely determined, and its reported error says so.
+  CHECK(std::abs(rep.free.value.delta - 1.0) < 3.0 * rep.free.error.delta);
 }
 
 TEST_CASE("model comparison picks the Gaussian for Gaussian data", "[network][fits][property]") {
@@ -164,23 +166,32 @@ TEST_CASE("identical forces are reported and not fitted", "[network][fits][unit]
 }
 
 TEST_CASE("empty tail bins keep the fit sound", "[network][fits][unit]") {
-  // Range far past the data: the upper half of the bins is empty. Kept with the variance of one
-  // count they pull the tail to ~0; dropped, they are ignored. Both recover delta.
+  // Range far past the data: the upper half of the bins is empty. With observed-count variances
+  // they are kept with the variance of one count (they pull the tail to ~0) or dropped; Mighell's
+  // weights keep them with variance 1 by construction. All recover delta.
   const FnTruth t = jamkit::testing::unit_mean_truth(0.5, 0.8, 1.7);
   const auto f = draw_paper_form(t, 20000, 9);
-  for (auto rule : {network::EmptyBins::one_count, network::EmptyBins::drop}) {
+  struct Rule {
+    network::BinVariance variance;
+    network::EmptyBins empty;
+  };
+  for (const Rule rule : {Rule{network::BinVariance::observed, network::EmptyBins::one_count},
+                          Rule{network::BinVariance::observed, network::EmptyBins::drop},
+                          Rule{network::BinVariance::mighell, network::EmptyBins::one_count}}) {
     auto opt = quick_options();
     opt.bins = 60;
     opt.range_max = 8.0;
-    opt.empty_bins = rule;
+    opt.variance = rule.variance;
+    opt.empty_bins = rule.empty;
     const auto rep = network::fit_normal_forces(f, opt);
     int empty = 0;
     for (double c : rep.histogram.counts) empty += (c == 0.0);
-    INFO("rule " << static_cast<int>(rule) << " delta " << rep.free.value.delta << "+-" << rep.free.error.delta);
+    const bool dropped = rule.variance == network::BinVariance::observed && rule.empty == network::EmptyBins::drop;
+    INFO("dropped " << dropped << " delta " << rep.free.value.delta << "+-" << rep.free.error.delta);
     CHECK(empty >= 20);
     REQUIRE(rep.free.converged);
     CHECK(std::abs(rep.free.value.delta - t.delta) < 4.0 * rep.free.error.delta);
-    CHECK(rep.free.dof == (rule == network::EmptyBins::drop ? 60 - empty - 5 : 55));
+    CHECK(rep.free.dof == (dropped ? 60 - empty - 5 : 55));
   }
 }
 

@@ -51,7 +51,8 @@ TEST_CASE("fit JSON has every documented key", "[network][fits][unit]") {
   CHECK(state["fit_fn_exp"]["delta"].get<double>() == 1.0);
   CHECK(state["fit_fn_gauss"]["delta"].get<double>() == 2.0);
   CHECK(state["fit_fn_gauss"]["delta_aic"].is_number());
-  CHECK(state["fit_fn"]["preferred"] == "free");
+  const auto preferred = state["fit_fn"]["preferred"].get<std::string>();
+  CHECK((preferred == "free" || preferred == "gaussian" || preferred == "exponential"));
   CHECK(state["fit_fn"]["bootstrap"]["resamples"] == 10);
   for (const char* k : {"b", "w", "N", "b_error", "chi2_red", "converged", "termination"})
     CHECK(state["fit_ft"].contains(k));

@@ -35,10 +35,19 @@ enum class EmptyBins {
   drop,       // left out of the fit (biases the tail upwards: the absence of data is ignored)
 };
 
+// Which variance of a bin's count the weights use (both are estimates of the Poisson variance).
+enum class BinVariance {
+  observed,  // var = n_i (the paper's "reciprocal variance"); biases delta up when many bins
+             // hold few counts (Neyman's chi2), see docs/benchmarks.md
+  mighell,   // Mighell (1999, ApJ 518, 380): data n_i + min(n_i, 1), var = n_i + 1; nearly
+             // unbiased for low counts, and empty bins need no special rule
+};
+
 struct FitOptions {
-  int bins = 0;             // histogram bins on [0, range_max]; 0: automatic 2 n^(1/3) in [8, 100]
+  int bins = 0;             // histogram bins on [0, range_max]; 0: automatic n^(1/3) in [8, 100]
   double range_max = 0.0;   // upper histogram edge; 0: the largest sample. Larger: empty tail bins
-  EmptyBins empty_bins = EmptyBins::one_count;
+  EmptyBins empty_bins = EmptyBins::one_count;  // observed variance only (mighell keeps them)
+  BinVariance variance = BinVariance::mighell;  // unbiased at any bin count (docs/benchmarks.md)
   int max_iterations = 200; // per trust-region solve; the multi-start runs up to ~20 solves
   int bootstrap_resamples = 100;  // resamples over contacts; 0: no bootstrap. Cost ~ linear
   std::uint64_t seed = 1;   // bootstrap generator (splitmix64)

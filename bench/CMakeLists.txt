@@ -1,0 +1,5 @@
+# Benchmarks: not part of the test suite; run by hand, results in docs/benchmarks.md.
+add_executable(bench_fits bench_fits.cpp)
+target_link_libraries(bench_fits PRIVATE jamkit::network fmt::fmt jamkit_warnings)
+# The synthetic samplers are shared with the fit tests.
+target_include_directories(bench_fits PRIVATE ${CMAKE_SOURCE_DIR}/tests)
