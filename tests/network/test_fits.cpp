@@ -45,6 +45,21 @@ TEST_CASE("P(ft) constraints give unit norm and unit mean over a range of b", "[
   }
 }
 
+TEST_CASE("the printed P(ft) width misses unit mean", "[network][fits][known-answer]") {
+  // The paper prints w = (1 + erf b) / (b + b erf b + exp(-2b)/sqrt(pi)); the derivation
+  // (docs/fits.md) has exp(-b^2). They agree at b = 0 and b = 2 only; at b = 1 the printed one
+  // gives a mean off by several percent, so it is not used.
+  const double b = 1.0;
+  const double w_printed = (1 + std::erf(b)) / (b + b * std::erf(b) + std::exp(-2 * b) / std::sqrt(M_PI));
+  const double N = 0.5 * w_printed * std::sqrt(M_PI) * (1 + std::erf(b));
+  auto p = [&](double f) { return std::exp(-std::pow(f / w_printed - b, 2)) / N; };
+  const double mean = jamkit::testing::simpson([&](double f) { return f * p(f); }, 0.0, 20.0, 20000);
+  CHECK(std::abs(mean - 1.0) > 0.03);
+  CHECK(network::ft_constraints(0.0).w == Approx(std::sqrt(M_PI)));  // b = 0: w = 1/(1/sqrt(pi))
+  CHECK(network::ft_constraints(2.0).w ==
+        Approx((1 + std::erf(2.0)) / (2 + 2 * std::erf(2.0) + std::exp(-4.0) / std::sqrt(M_PI))));
+}
+
 TEST_CASE("P(ft) with b to minus infinity tends to the exponential", "[network][fits][known-answer]") {
   // Asymptotics (docs/fits.md): w -> 2|b|, so P(f) -> exp(-f) up to O(1/b^2).
   const double b = -6.0;
