@@ -279,3 +279,31 @@ TEST_CASE("fit options are validated", "[network][fits][unit]") {
   o.bootstrap_resamples = -1;
   CHECK_THROWS_WITH(o.validate(), Catch::Contains("fits.bootstrap_resamples"));
 }
+
+TEST_CASE("Mighell weights remove the low-count bias of observed-count weights", "[network][fits][property]") {
+  // 200 bins on 28,000 contacts leave many tail bins with a few counts. With variance n_i the fit
+  // is pulled below the low fluctuations (Neyman's chi2) and delta comes out too large; Mighell's
+  // chi2_gamma is nearly unbiased (docs/benchmarks.md: +0.048 versus +0.008 over 20 states).
+  // Mean over 6 states: standard error ~0.03/sqrt(6) = 0.012.
+  const FnTruth t = jamkit::testing::unit_mean_truth(0.5, 0.8, 1.7);
+  double observed = 0.0, mighell = 0.0;
+  const int states = 6;
+  for (int s = 0; s < states; ++s) {
+    const auto f = draw_paper_form(t, 28000, 500 + static_cast<std::uint64_t>(s));
+    auto opt = quick_options();
+    opt.bins = 200;
+    opt.special_cases = false;
+    opt.variance = network::BinVariance::observed;
+    const auto a = network::fit_normal_forces(f, opt);
+    opt.variance = network::BinVariance::mighell;
+    const auto b = network::fit_normal_forces(f, opt);
+    REQUIRE(a.free.converged);
+    REQUIRE(b.free.converged);
+    observed += a.free.value.delta / states;
+    mighell += b.free.value.delta / states;
+  }
+  INFO("mean delta: observed " << observed << " mighell " << mighell << " truth " << t.delta);
+  CHECK(observed - t.delta > 0.02);
+  CHECK(std::abs(mighell - t.delta) < 0.03);
+  CHECK(observed > mighell);
+}
