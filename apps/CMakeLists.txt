@@ -1,8 +1,21 @@
+include(GNUInstallDirs)
+
 add_executable(jamkit
   main.cpp
   cmd_info.cpp
+  cmd_report.cpp
   cmd_stubs.cpp
 )
 target_link_libraries(jamkit PRIVATE jamkit::core jamkit::engine jamkit::network jamkit::solvers
   CLI11::CLI11 fmt::fmt jamkit_warnings)
-install(TARGETS jamkit RUNTIME DESTINATION bin)
+install(TARGETS jamkit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The report's plotting script: installed to <prefix>/share/jamkit; the binary looks there first
+# (relative to its own directory, so a relocated install works), then in this source tree.
+install(PROGRAMS report/jamkit_report.py DESTINATION ${CMAKE_INSTALL_DATADIR}/jamkit)
+file(RELATIVE_PATH JAMKIT_REPORT_SCRIPT_REL ${CMAKE_INSTALL_FULL_BINDIR}
+  ${CMAKE_INSTALL_FULL_DATADIR}/jamkit/jamkit_report.py)
+target_compile_definitions(jamkit PRIVATE
+  JAMKIT_PYTHON="${JAMKIT_PYTHON}"
+  JAMKIT_REPORT_SCRIPT_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}/report/jamkit_report.py"
+  JAMKIT_REPORT_SCRIPT_INSTALLED_REL="${JAMKIT_REPORT_SCRIPT_REL}")

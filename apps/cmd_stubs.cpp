@@ -41,11 +41,6 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions&) {
   return [] { return not_built("indeterminacy", "rigidity and indeterminacy, issue #6"); };
 }
 
-Runner add_report(CLI::App& app, const GlobalOptions&) {
-  app.add_subcommand("report", "Figures and a summary of a run");
-  return [] { return not_built("report", "reports, issue #7"); };
-}
-
 Runner add_bench(CLI::App& app, const GlobalOptions&) {
   app.add_subcommand("bench", "Benchmarks against LAMMPS");
   return [] { return not_built("bench", "the DEM engine, issue #3"); };

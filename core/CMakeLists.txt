@@ -6,6 +6,7 @@ add_library(jamkit_core
   src/progress.cpp
   src/run_store.cpp
   src/scene.cpp
+  src/vtk.cpp
 )
 add_library(jamkit::core ALIAS jamkit_core)
 target_include_directories(jamkit_core PUBLIC

@@ -177,6 +177,8 @@ class Recorder:
         if ax is not None:
             ax.text(0.5, 0.5, "not available:\n" + why, ha="center", va="center",
                     transform=ax.transAxes, fontsize=9, color="0.35", wrap=True)
+            ax.set_xticks([])
+            ax.set_yticks([])
 
 
 def clean(o):
@@ -471,12 +473,13 @@ def fig4(rec, out, fmts, states, chosen, single, hists, frictional):
         if len(x):
             handles += ax.plot(x, y, m + "-", ms=5, lw=0.8, label=lab)
     ax.set_xlabel(XI)
-    ax.set_ylabel(r"$R_f$ (fraction with $\eta > $" + f"{mobilized_threshold(states):g})")
+    if handles:
+        ax.set_ylabel(r"$R_f$ (fraction with $\eta > $" + f"{mobilized_threshold(states):g})")
     x, y, _, ks = series(states, "delta_z")
     rec.put(name, "rf_dz", "delta_z", xi=x, value=y, state=ks)
     if len(x):
         any_ = True
-        tw = ax.twinx()
+        tw = ax.twinx() if handles else ax  # frictionless: Delta z alone on the main axis
         handles += tw.plot(x, y, "^--", color="tab:red", ms=5, lw=0.8, label=r"$\Delta z$")
         tw.set_ylabel(r"$\Delta z$", color="tab:red")
         ax.set_xscale("log")
@@ -697,8 +700,9 @@ def fig6(rec, out, fmts, run, single, states, all_states):
         ax.legend(handles=legend, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.09),
                   ncol=len(legend), frameon=False)
     else:
+        title += " (unjammed: disks only)"
         rec.miss(name, None, f"state {k} has no force-bearing contact: disks only")
-    if not (mu > 0):
+    if pos.any() and not (mu > 0):
         rec.miss(name, None, "mobilization not marked: mu = 0 or unknown")
     ax.set_title(title, fontsize=9)
     rec.put(name, "chains", "contacts", state=k, Lx=lx, Ly=ly, mu=mu, mean_fn=mean_fn,
@@ -716,14 +720,15 @@ def Box_wrap(v, l):
 # ---------------------------------------------------------------------------------------------
 # Summary
 
-COLUMNS = [
-    ("state", "state", "{}"), ("mean_overlap", "<xi_n>", "{:.3e}"), ("packing_fraction", "phi", "{:.4f}"),
+COLUMNS = [  # (key in the analysis JSON, column header of report.md, format)
+    ("state", "state", "{}"), ("mean_overlap", "⟨ξn⟩", "{:.3e}"), ("packing_fraction", "φ", "{:.4f}"),
     ("n_contacts", "Nc", "{:.0f}"), ("n_rattlers", "rattlers", "{:.0f}"), ("z", "z", "{:.3f}"),
-    ("z_iso", "z_iso", "{:.3f}"), ("delta_z", "Delta z", "{:.3f}"), ("rf_weak", "R_f weak", "{:.4f}"),
-    ("rf_strong", "R_f strong", "{:.4f}"), ("fit_fn.delta", "delta_n", "{:.3f}"),
-    ("fit_fn.b", "b_n", "{:.3f}"), ("fit_fn.w", "w_n", "{:.3f}"), ("fit_fn.nu", "nu_n", "{:.3f}"),
-    ("fit_ft.b", "b_t", "{:.3f}"),
+    ("z_iso", "z_iso", "{:.3f}"), ("delta_z", "Δz", "{:.3f}"), ("rf_weak", "R_f weak", "{:.4f}"),
+    ("rf_strong", "R_f strong", "{:.4f}"), ("fit_fn.delta", "δn", "{:.3f}"),
+    ("fit_fn.b", "bn", "{:.3f}"), ("fit_fn.w", "wn", "{:.3f}"), ("fit_fn.nu", "νn", "{:.3f}"),
+    ("fit_ft.b", "bt", "{:.3f}"),
 ]
+INTEGER_KEYS = ("state", "n_contacts", "n_rattlers", "indeterminacy")
 INDETERMINACY_KEYS = ("indeterminacy", "degree_of_indeterminacy", "indeterminacy_degree")
 
 
@@ -760,6 +765,14 @@ def summary_rows(states):
     return cols, rows
 
 
+def csv_cell(key, v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return "nan"
+    if key in INTEGER_KEYS and isinstance(v, float) and v.is_integer():
+        return int(v)
+    return v
+
+
 def fmt_cell(v, f):
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "–"
@@ -783,6 +796,12 @@ FIGURES = [
 ]
 
 
+def shown_path(p, out):
+    """A path as the report shows it: relative to the report directory when inside it."""
+    rel = os.path.relpath(os.path.abspath(p), os.path.abspath(out))
+    return rel if not rel.startswith("..") else p
+
+
 def write_report(out, args, states, cols, rows, rec, drawn, chosen, single, fmts, notes):
     L = [f"# jamkit report: {args.run}", ""]
     jammed = [s for s in states if num(s.get("n_contacts")) > 0]
@@ -795,7 +814,8 @@ def write_report(out, args, states, cols, rows, rec, drawn, chosen, single, fmts
         if rule:
             L[-1] += f"; rattler rule: {rule}"
     L.append("")
-    L.append(f"Analysis: `{args.analysis}`; histograms: `{args.hist}`. Units: r̄ = 1, force kn·r̄.")
+    L.append(f"Analysis: `{shown_path(args.analysis, out)}`; histograms: `{shown_path(args.hist, out)}`. "
+             "Units: r̄ = 1, force kn·r̄.")
     L.append("")
     if notes:
         L += ["## What is missing", ""] + [f"- {n}" for n in notes] + [""]
@@ -803,9 +823,11 @@ def write_report(out, args, states, cols, rows, rec, drawn, chosen, single, fmts
           "|" + "---|" * len(cols)]
     for r in rows:
         L.append("| " + " | ".join(fmt_cell(r[key], f) for key, _, f in cols) + " |")
-    L += ["", "Machine-readable: [summary.csv](summary.csv), [summary.json](summary.json); the full "
-          "analysis: analysis.json / analysis.csv / analysis.h5 (docs/analysis-output.md); every "
-          "plotted array: [figure_data.json](figure_data.json).", ""]
+    full = [f"[{n}]({n})" for n in ("analysis.json", "analysis.csv", "analysis.h5")
+            if os.path.exists(os.path.join(out, n))]
+    L += ["", "Machine-readable: [summary.csv](summary.csv), [summary.json](summary.json)"
+          + (f"; the full analysis: {', '.join(full)} (docs/analysis-output.md)" if full else "")
+          + "; every plotted array: [figure_data.json](figure_data.json).", ""]
     if chosen:
         L.append("Distributions drawn for states " + ", ".join(str(s.get("state")) for s in chosen)
                  + (f"; single-state panels use state {single.get('state')}." if single else "."))
@@ -922,8 +944,7 @@ def main(argv):
         w = csv.writer(f)
         w.writerow([key for key, _, _ in cols])
         for r in rows:
-            w.writerow(["nan" if isinstance(r[key], float) and not math.isfinite(r[key]) else r[key]
-                        for key, _, _ in cols])
+            w.writerow([csv_cell(key, r[key]) for key, _, _ in cols])
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(clean({"columns": [key for key, _, _ in cols], "rows": rows}), f, indent=1)
     with open(os.path.join(out, "figure_data.json"), "w") as f:

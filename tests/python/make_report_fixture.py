@@ -154,14 +154,14 @@ def main():
             overlap = fn.copy()
             g = f.create_group(f"states/{k}")
             g["x"], g["y"] = x, y
-            g["radius"] = np.ones(n)
+            g["radius"] = np.full(n, 1.0 if jammed else 0.8)  # unjammed: gaps between disks
             g["angle"] = np.zeros(n)
             c = g.create_group("contacts")
             c["i"], c["j"] = ci.astype(np.int32), cj.astype(np.int32)
             c["fn"], c["ft"], c["overlap"] = fn, ft, overlap
             g.attrs["Lx"], g.attrs["Ly"] = lx, ly
             g.attrs["mean_overlap"] = float(overlap.mean()) if nc else 0.0
-            phi = n * math.pi / (lx * ly)
+            phi = float(np.sum(math.pi * np.asarray(g["radius"]) ** 2) / (lx * ly))
             g.attrs["packing_fraction"] = phi
             g.attrs["max_residual"] = 1e-9
             g.attrs["tol"] = 1e-8

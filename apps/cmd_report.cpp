@@ -1,0 +1,216 @@
+// jamkit report RUN.h5 -o DIR — the paper's figures, a summary and (with --vtk) ParaView files.
+//
+// The figures are drawn by apps/report/jamkit_report.py (matplotlib) from the analysis files of
+// docs/analysis-output.md, which land in DIR first: DIR/analysis.json, DIR/analysis.csv,
+// DIR/analysis.h5. The script is found next to the installed binary
+// (<prefix>/share/jamkit/jamkit_report.py), else in the source tree the binary was built from;
+// JAMKIT_REPORT_SCRIPT and JAMKIT_PYTHON in the environment override both.
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "jamkit/core/error.hpp"
+#include "jamkit/core/progress.hpp"
+#include "jamkit/core/run_store.hpp"
+#include "jamkit/core/scene.hpp"
+#include "jamkit/core/vtk.hpp"
+
+extern char** environ;
+
+namespace jamkit::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct ReportOptions {
+  std::string run;                   // run file (HDF5)
+  std::string output;                // output directory
+  std::string analysis;              // precomputed analysis JSON ("" = compute in-process)
+  std::string hist;                  // its histogram HDF5 file ("" = the run file, as analyze writes)
+  std::string csv;                   // its CSV table (optional; copied next to the report)
+  std::vector<std::string> compare;  // further analysis JSON files overlaid in Fig. 2
+  std::vector<std::string> labels;   // labels of this run and each --compare
+  std::vector<int> states;           // states for the distribution panels (default: up to 4)
+  int state = -1;                    // state for the single-state panels (-1: last jammed)
+  std::string formats = "png,pdf";   // figure formats; PNG is always written (report.md embeds it)
+  bool vtk = false;                  // also write DIR/vtk/ (ParaView)
+  bool no_figures = false;           // true: analysis files and VTK only, no python
+};
+
+// The analysis files of a report, all inside the report directory.
+struct AnalysisFiles {
+  std::string json;  // DIR/analysis.json (the --all form)
+  std::string csv;   // DIR/analysis.csv
+  std::string hist;  // DIR/analysis.h5 (histograms under /analysis/states/<k>/)
+};
+
+// LEAD: WIRE THE ANALYSIS HERE. This is the one place where `jamkit report` runs the analysis
+// in-process: call network::analyze on every state of `run` and write files.json (the
+// `{"source", "states": [...]}` form of docs/analysis-output.md), files.csv and the histograms
+// into files.hist, then return true. The network module is not in this branch yet, so it
+// returns false and the report asks for precomputed files (--analysis, --hist).
+bool run_analysis_for_report(const core::RunReader& /*run*/, const AnalysisFiles& /*files*/,
+                             const GlobalOptions& /*g*/) {
+  return false;
+}
+
+// Copies src to dst unless they are the same file.
+void copy_into(const std::string& src, const std::string& dst, const char* flag) {
+  std::error_code ec;
+  if (!fs::exists(src)) throw core::InputError(src, 0, flag, src, "no such file");
+  if (fs::exists(dst) && fs::equivalent(src, dst, ec)) return;
+  fs::copy_file(src, dst, fs::copy_options::overwrite_existing, ec);
+  if (ec) throw core::InputError(dst, 0, flag, src, "cannot copy into the report: " + ec.message());
+}
+
+// The directory of the running binary (Linux: /proc/self/exe), for the installed script.
+fs::path binary_dir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path() : exe.parent_path();
+}
+
+std::string find_script() {
+  if (const char* env = std::getenv("JAMKIT_REPORT_SCRIPT"); env && *env) {
+    if (!fs::exists(env))
+      throw core::InputError("JAMKIT_REPORT_SCRIPT", 0, "", env, "no such file");
+    return env;
+  }
+  const fs::path installed = binary_dir() / JAMKIT_REPORT_SCRIPT_INSTALLED_REL;
+  if (fs::exists(installed)) return fs::weakly_canonical(installed).string();
+  if (fs::exists(JAMKIT_REPORT_SCRIPT_SOURCE)) return JAMKIT_REPORT_SCRIPT_SOURCE;
+  throw std::runtime_error(fmt::format("report script not found (looked at {} and {})",
+                                       installed.string(), JAMKIT_REPORT_SCRIPT_SOURCE));
+}
+
+// Runs argv[0] with the given arguments (no shell), returns its exit code (-1 if it could
+// not be started or was killed).
+int run_program(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return -1;
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// mu of a stored state for eta: the state's attribute, else the run's scene when it parses.
+double friction_of(const core::RunReader& run, const core::Packing& p) {
+  if (std::isfinite(p.friction)) return p.friction;
+  try {
+    return core::parse_scene(run.scene_text(), run.path() + " (scene)").contact.friction;
+  } catch (const core::InputError&) {
+    return core::kNaN;  // a foreign scene text: mobilization stays unknown
+  }
+}
+
+int run_report(const ReportOptions& o, const GlobalOptions& g) {
+  core::RunReader run(o.run);
+  std::error_code ec;
+  fs::create_directories(o.output, ec);
+  if (ec || !fs::is_directory(o.output))
+    throw core::InputError(o.output, 0, "-o", o.output, "cannot create the report directory");
+  const fs::path dir(o.output);
+  const AnalysisFiles files{(dir / "analysis.json").string(), (dir / "analysis.csv").string(),
+                            (dir / "analysis.h5").string()};
+
+  std::string hist = files.hist;
+  if (!o.analysis.empty()) {
+    copy_into(o.analysis, files.json, "--analysis");
+    if (!o.csv.empty()) copy_into(o.csv, files.csv, "--csv");
+    if (!o.hist.empty()) copy_into(o.hist, files.hist, "--hist");
+    else hist = o.run;  // analyze's default: the histograms live in the run file
+  } else if (!o.hist.empty() || !o.csv.empty()) {
+    throw core::InputError("", 0, "--hist/--csv", "", "given without --analysis");
+  }
+
+  if (o.vtk) {
+    core::VtkSeriesWriter vtk((dir / "vtk").string(), {});
+    core::Progress bar("vtk", run.n_states(), g.verbosity());
+    for (std::size_t k = 0; k < run.n_states(); ++k) {
+      auto s = run.read_state(k);
+      s.packing.friction = friction_of(run, s.packing);
+      vtk.add(k, s.packing, s.info.mean_overlap);
+      bar.update(k + 1);
+    }
+    const core::VtkReport rep = vtk.finish();
+    bar.finish();
+    if (!g.quiet)
+      fmt::print("report: {} ({} states, time = {}, {:.1f} MB, {:.2f} s)\n", rep.pvd, rep.n_states,
+                 rep.time_is_mean_overlap ? "<xi_n>" : "state index", static_cast<double>(rep.bytes_written) / 1e6,
+                 rep.seconds);
+  }
+
+  if (o.analysis.empty() && !run_analysis_for_report(run, files, g)) {
+    fmt::print(stderr,
+               "jamkit report: the in-process analysis is not available in this build: pass "
+               "--analysis FILE.json --hist FILE.h5 (from jamkit analyze)\n");
+    return static_cast<int>(core::ExitCode::internal_error);
+  }
+  if (o.no_figures) return 0;
+
+  const char* py_env = std::getenv("JAMKIT_PYTHON");
+  std::vector<std::string> args{py_env && *py_env ? py_env : JAMKIT_PYTHON, find_script(),
+                                "--analysis", files.json, "--hist", hist, "--run", o.run,
+                                "-o", o.output, "--formats", o.formats};
+  if (!o.compare.empty()) {
+    args.emplace_back("--compare");
+    args.insert(args.end(), o.compare.begin(), o.compare.end());
+  }
+  if (!o.labels.empty()) {
+    args.emplace_back("--labels");
+    args.insert(args.end(), o.labels.begin(), o.labels.end());
+  }
+  if (!o.states.empty()) {
+    args.emplace_back("--states");
+    for (int k : o.states) args.push_back(std::to_string(k));
+  }
+  if (o.state >= 0) args.insert(args.end(), {"--state", std::to_string(o.state)});
+  if (g.quiet) args.emplace_back("--quiet");
+  if (g.verbose) fmt::print("report: {}\n", fmt::join(args, " "));
+  std::fflush(stdout);  // our lines first, then the script's
+  const int rc = run_program(args);
+  if (rc == 0) return 0;
+  if (rc == 2) return static_cast<int>(core::ExitCode::bad_input);  // the script said why
+  fmt::print(stderr, "jamkit report: the plotting script failed (exit code {}): {}\n", rc, args[1]);
+  return static_cast<int>(core::ExitCode::internal_error);
+}
+
+}  // namespace
+
+Runner add_report(CLI::App& app, const GlobalOptions& g) {
+  auto* cmd = app.add_subcommand("report", "Figures and a summary of a run (and ParaView files with --vtk)");
+  auto o = std::make_shared<ReportOptions>();
+  cmd->add_option("run", o->run, "Run file (HDF5)")->required();
+  cmd->add_option("-o,--output", o->output, "Report directory")->required();
+  cmd->add_option("--analysis", o->analysis, "Precomputed analysis JSON (jamkit analyze --all --json)");
+  cmd->add_option("--hist", o->hist, "Its histogram file (jamkit analyze --hist; default: the run file)");
+  cmd->add_option("--csv", o->csv, "Its CSV table, copied next to the report");
+  cmd->add_option("--compare", o->compare, "Analysis JSON of other runs, overlaid in the fit-parameter figure");
+  cmd->add_option("--labels", o->labels, "Labels of this run and of each --compare run");
+  cmd->add_option("--states", o->states, "States whose distributions are drawn (default: up to 4, spread)");
+  cmd->add_option("--state", o->state, "State of the single-state panels (default: the last jammed)");
+  cmd->add_option("--formats", o->formats, "Figure formats besides PNG (comma-separated)");
+  cmd->add_flag("--vtk", o->vtk, "Write DIR/vtk/ (VTK XML per state and states.pvd) for ParaView");
+  cmd->add_flag("--no-figures", o->no_figures, "Only the analysis files and VTK, no figures");
+  return [o, &g] { return run_report(*o, g); };
+}
+
+}  // namespace jamkit::apps

@@ -1,0 +1,83 @@
+// jamkit::core VTK export — ParaView files of packings: VTK XML PolyData (.vtp) per state and a
+// .pvd collection over <xi_n>.
+//
+// Hides the file format: callers hand over Packings; nothing VTK-specific leaks out (no VTK
+// library is used, the XML is written directly, ascii, so that files are readable and diffable).
+// Per state k two files are written (format: docs/report.md, "ParaView"):
+//   state_<k>_disks.vtp     one point (vertex cell) per disk at (x, y, 0), point data radius,
+//                           angle, velocity, net_force (vectors), torque, coordination
+//   state_<k>_contacts.vtp  one line cell per contact from the centre of i to centre_i + d_ij
+//                           (minimum image: a contact crossing the boundary sticks out of the
+//                           box on i's side), cell data i, j, fn, ft, overlap and eta when mu > 0
+// and states.pvd lists them with timestep = <xi_n> (the state index if <xi_n> does not increase).
+//
+//   core::VtkSeriesWriter vtk("out/vtk", {});
+//   for (k...) vtk.add(k, packing, info.mean_overlap);
+//   core::VtkReport rep = vtk.finish();  // writes out/vtk/states.pvd
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "jamkit/core/packing.hpp"
+
+namespace jamkit::core {
+
+// Net contact force and torque on every disk (SPEC.md, Data): for a contact (i, j) with
+// n = d_ij/|d_ij|, t = z x n, the force on i is -fn n + ft t and on j its opposite; the torque
+// on each disk is r * ft with its own radius. Uses the stored branch vectors.
+struct NetLoads {
+  std::vector<Vec2> force;      // [kn rbar]
+  std::vector<double> torque;   // [kn rbar^2]
+  std::vector<int> coordination;  // contacts with fn > 0 per disk
+};
+NetLoads net_contact_loads(const Packing& p);
+
+struct VtkOptions {
+  // Coulomb mu for eta = |ft| / (mu fn). NaN: take packing.friction. 0 or unknown after that:
+  // no eta array is written (frictionless scenes have no mobilization).
+  double friction = kNaN;
+  void validate() const;  // friction NaN or finite >= 0
+};
+
+struct VtkStateFiles {
+  std::string disks;            // path of state_<k>_disks.vtp
+  std::string contacts;         // path of state_<k>_contacts.vtp
+  std::size_t n_disks = 0;
+  std::size_t n_contacts = 0;
+  bool has_eta = false;
+};
+
+struct VtkReport {
+  std::string pvd;                   // "" until finish()
+  std::size_t n_states = 0;
+  bool time_is_mean_overlap = false; // false: timestep = state index (<xi_n> not increasing)
+  std::size_t bytes_written = 0;
+  double seconds = kNaN;             // total time spent writing
+};
+
+// Writes the states of one series into a directory (created if missing). Failure to create or
+// write a file raises InputError naming the file.
+class VtkSeriesWriter {
+ public:
+  VtkSeriesWriter(std::string dir, VtkOptions options);
+  // Writes the two files of state k; mean_overlap is its <xi_n> (the .pvd time).
+  VtkStateFiles add(std::size_t k, const Packing& p, double mean_overlap);
+  // Writes states.pvd listing every state added so far; returns what was written.
+  VtkReport finish();
+
+ private:
+  struct Entry {
+    std::size_t k;
+    double mean_overlap;
+    std::string disks, contacts;  // file names relative to dir_
+  };
+  std::string dir_;
+  VtkOptions options_;
+  std::vector<Entry> entries_;
+  VtkReport report_;
+};
+
+}  // namespace jamkit::core
