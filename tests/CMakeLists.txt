@@ -28,3 +28,8 @@ jamkit_add_tests(jamkit_core_tests
 jamkit_add_tests(jamkit_network_tests
   SOURCES network/test_rattlers.cpp
   LIBS jamkit::network)
+
+jamkit_add_tests(jamkit_report_tests
+  SOURCES report/test_vtk.cpp report/test_report_cli.cpp
+  LIBS jamkit::core)
+target_compile_definitions(jamkit_report_tests PRIVATE JAMKIT_BUILD_DIR="${CMAKE_BINARY_DIR}")

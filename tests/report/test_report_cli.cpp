@@ -1,0 +1,136 @@
+// jamkit report on fixture runs (tests/python/make_report_fixture.py): every plotted array is
+// compared with the analysis it was drawn from (tests/python/check_report.py), the VTK files
+// with the run (tests/python/check_vtk.py); missing data gives a report saying so.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+
+#include "helpers.hpp"
+
+using namespace jamkit;
+
+namespace {
+
+const std::string kPython = JAMKIT_PYTHON;
+const std::string kPy = std::string(JAMKIT_SOURCE_DIR) + "/tests/python/";
+
+std::string make_fixture(const test::TempDir& dir, const std::string& mode) {
+  const std::string out = dir.file("fx_" + mode);
+  const auto r = test::run_command(kPython + " " + kPy + "make_report_fixture.py " + out + " " + mode);
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  return out;
+}
+
+std::string analysis_args(const std::string& fx) {
+  return fx + "/run.h5 --analysis " + fx + "/analysis.json --hist " + fx + "/analysis.h5";
+}
+
+void check_report(const std::string& rep, const std::string& fx, const std::string& mode,
+                  const std::string& compare = "") {
+  const auto r = test::run_command(kPython + " " + kPy + "check_report.py " + rep + " " + fx + " " +
+                                   mode + (compare.empty() ? "" : " " + compare));
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+}
+
+}  // namespace
+
+TEST_CASE("report draws the analysis of a run and writes its VTK series", "[cli]") {
+  test::TempDir dir;
+  const std::string fx = make_fixture(dir, "full");
+  const std::string other = make_fixture(dir, "frictionless");
+  const std::string rep = dir.file("report");
+  const auto r = test::run_jamkit("report " + analysis_args(fx) + " -o " + rep + " --vtk --compare " +
+                                  other + "/analysis.json --labels this other");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("6 of 6 figures"));
+  CHECK_THAT(r.output, Catch::Contains("states.pvd (4 states"));
+  check_report(rep, fx, "full", other + "/analysis.json");
+  for (const char* f : {"report.md", "summary.csv", "summary.json", "analysis.json", "analysis.h5",
+                        "fig6_force_chains.pdf", "fig2_fit_parameters.pdf"})
+    CHECK(std::filesystem::exists(rep + "/" + f));
+  const auto v = test::run_command(kPython + " " + kPy + "check_vtk.py " + rep + "/vtk " + fx + "/run.h5 0.5");
+  INFO(v.output);
+  CHECK(v.exit_code == 0);
+  CHECK_THAT(test::read_text(rep + "/report.md"), Catch::Contains("vtk/states.pvd"));
+}
+
+TEST_CASE("report of a run with one state", "[cli]") {
+  test::TempDir dir;
+  const std::string fx = make_fixture(dir, "one_state");
+  const auto r = test::run_jamkit("report " + analysis_args(fx) + " -o " + dir.file("rep") + " --formats png");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("only one jammed state"));
+  check_report(dir.file("rep"), fx, "one_state");
+}
+
+TEST_CASE("report of a run without a jammed state says what is missing", "[cli]") {
+  test::TempDir dir;
+  const std::string fx = make_fixture(dir, "unjammed");
+  const auto r = test::run_jamkit("report " + analysis_args(fx) + " -o " + dir.file("rep") +
+                                  " --formats png --vtk");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("1 of 6 figures"));
+  CHECK_THAT(r.output, Catch::Contains("time = state index"));
+  check_report(dir.file("rep"), fx, "unjammed");
+  const auto v = test::run_command(kPython + " " + kPy + "check_vtk.py " + dir.file("rep/vtk") + " " +
+                                   fx + "/run.h5 0.5");
+  INFO(v.output);
+  CHECK(v.exit_code == 0);
+}
+
+TEST_CASE("report of a frictionless run has no tangential figures", "[cli]") {
+  test::TempDir dir;
+  const std::string fx = make_fixture(dir, "frictionless");
+  const auto r = test::run_jamkit("report " + analysis_args(fx) + " -o " + dir.file("rep") +
+                                  " --formats png --vtk");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("frictionless"));
+  check_report(dir.file("rep"), fx, "frictionless");
+  const auto v = test::run_command(kPython + " " + kPy + "check_vtk.py " + dir.file("rep/vtk") + " " +
+                                   fx + "/run.h5 0");
+  INFO(v.output);
+  CHECK(v.exit_code == 0);
+}
+
+TEST_CASE("report rejects bad input with exit code 2 and one line", "[cli]") {
+  test::TempDir dir;
+  const std::string fx = make_fixture(dir, "one_state");
+  auto r = test::run_jamkit("report /no/such/run.h5 -o " + dir.file("a") + " --analysis " + fx + "/analysis.json");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("/no/such/run.h5"));
+  r = test::run_jamkit("report " + fx + "/run.h5 -o " + dir.file("b") + " --analysis /no/such.json");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("/no/such.json"));
+  test::write_text(dir.file("bad.json"), "{\"states\": [ {\"state\": 0,");
+  r = test::run_jamkit("report " + fx + "/run.h5 -o " + dir.file("c") + " --analysis " + dir.file("bad.json"));
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("not JSON"));
+  r = test::run_jamkit("report " + analysis_args(fx) + " -o " + dir.file("d") + " --state 7");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("--state 7"));
+  r = test::run_jamkit("report " + fx + "/run.h5 -o " + dir.file("e") + " --hist " + fx + "/analysis.h5");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("without --analysis"));
+}
+
+TEST_CASE("installed jamkit finds the installed plotting script", "[cli]") {
+  test::TempDir dir;
+  const std::string prefix = dir.file("prefix");
+  auto r = test::run_command("cmake --install " + std::string(JAMKIT_BUILD_DIR) + " --prefix " + prefix);
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(std::filesystem::exists(prefix + "/share/jamkit/jamkit_report.py"));
+  const std::string fx = make_fixture(dir, "one_state");
+  r = test::run_command(prefix + "/bin/jamkit -v report " + analysis_args(fx) + " -o " +
+                        dir.file("rep") + " --formats png");
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains(prefix + "/share/jamkit/jamkit_report.py"));
+  CHECK(std::filesystem::exists(dir.file("rep/report.md")));
+}
