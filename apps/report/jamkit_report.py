@@ -89,9 +89,16 @@ def run_label(path):
     return parent if stem in ("analysis", "run") and parent else stem
 
 
+FIT_PARAMETERS = {"fit_fn": ("nu", "b", "w", "delta", "N"), "fit_ft": ("b", "w", "N"),
+                  "fit_fn_exp": ("nu", "b", "w", "delta", "N"), "fit_fn_gauss": ("nu", "b", "w", "delta", "N")}
+
+
 def fit_of(s, key):
+    """A fit that can be drawn: present, converged and with every parameter finite."""
     f = s.get(key)
     if not isinstance(f, dict) or f.get("converged") is False:
+        return None
+    if not all(math.isfinite(num(f.get(p))) for p in FIT_PARAMETERS.get(key, ())):
         return None
     return f
 

@@ -44,8 +44,14 @@ def hist_equal(entry, k, name, what):
         close(entry["edges"], g["edges"][...], f"{what} state {k} edges")
 
 
+def usable(s, sub):
+    """The fit of a state as the report may draw it: present and converged."""
+    f = s.get(sub)
+    return f if isinstance(f, dict) and f.get("converged") is not False else None
+
+
 def series_equal(entry, key, sub=None, err=None):
-    rows = [s for s in jammed if (s.get(sub) if sub else s) is not None
+    rows = [s for s in jammed if (usable(s, sub) if sub else s) is not None
             and (s[sub] if sub else s).get(key) is not None]
     close(entry["xi"], [s["mean_overlap"] for s in rows], f"{key} xi")
     close(entry["value"], [(s[sub] if sub else s)[key] for s in rows], f"{key} value")
@@ -89,6 +95,10 @@ if 1 in expect:
         hist_equal(f1["linear"][f"hist_state_{k}"], k, "hist_fn_lin", "fig1 linear")
         hist_equal(f1["loglog"][f"hist_state_{k}"], k, "hist_fn_log", "fig1 loglog")
         for panel in ("linear", "loglog"):
+            if usable(by_state[k], "fit_fn") is None:
+                assert f"fit_state_{k}" not in f1[panel], "a failed fit is not drawn"
+                assert f"state {k}: no converged fit_fn" in D["missing"]["fig1_fn_distribution"]
+                continue
             c = f1[panel][f"fit_state_{k}"]
             close(c["y"], p_fn(np.array(c["x"]), by_state[k]["fit_fn"]), f"fig1 {panel} fit {k}", 1e-9)
     for key in ("fn_sigma", "fn_skewness", "fn_excess_kurtosis"):
@@ -101,7 +111,7 @@ if 2 in expect:
         if compare:
             C = json.load(open(compare))["states"]
             other = list(f2[p].values())[1]
-            rows = sorted([s for s in C if s.get("fit_fn")], key=lambda s: s["mean_overlap"])
+            rows = sorted([s for s in C if usable(s, "fit_fn")], key=lambda s: s["mean_overlap"])
             close(other["value"], [s["fit_fn"][p] for s in rows], f"compare {p}")
             assert len(f2[p]) == 2, list(f2[p])
 
@@ -197,7 +207,7 @@ for row, s in zip(rows, A):
         v = s.get(key)
         close(float(row[key]), np.nan if v is None else v, f"summary {key}")
     for p in ("delta", "b", "w", "nu"):
-        v = s["fit_fn"][p] if s.get("fit_fn") else np.nan
+        v = usable(s, "fit_fn")[p] if usable(s, "fit_fn") else np.nan
         close(float(row["fit_fn." + p]), v, f"summary fit_fn.{p}")
 md = open(os.path.join(rep, "report.md")).read()
 assert md.count("\n| ") == len(A) + 1, "one table row per state plus the header"
@@ -213,7 +223,7 @@ lines = [l for l in md.splitlines() if l.startswith("| ")]
 head = [h.strip() for h in lines[0].strip("|").split("|")]
 for line, s in zip(lines[1:], A):
     cells = dict(zip(head, [c.strip() for c in line.strip("|").split("|")]))
-    fit = s.get("fit_fn") or {}
+    fit = usable(s, "fit_fn") or {}
     for header, value, fmt in (("⟨ξn⟩", s["mean_overlap"], "{:.3e}"), ("z", s["z"], "{:.3f}"),
                                ("Δz", s["delta_z"], "{:.3f}"), ("δn", fit.get("delta"), "{:.3f}"),
                                ("bn", fit.get("b"), "{:.3f}"), ("wn", fit.get("w"), "{:.3f}"),

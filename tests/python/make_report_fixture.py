@@ -19,7 +19,7 @@ The analysis quantities (moments, R_f, Pearson, z, histograms) are computed here
 from exactly the arrays written to run.h5, so the report can be checked against them.
 
 Modes: full (4 jammed states), one_state, unjammed (two states without contacts),
-frictionless (mu = 0: ft = 0, no f~t fit, no eta).
+frictionless (mu = 0: ft = 0, no f~t fit, no eta; the f~n fit of state 1 did not converge).
 """
 import json
 import math
@@ -196,6 +196,9 @@ def main():
             st["fit_fn"] = dict(fit, errors={kk: 0.02 * abs(v) for kk, v in fit.items()},
                                 chi2_red=1.1, norm_error=0.001, mean_error=0.002, converged=True,
                                 termination="converged")
+            if mode == "frictionless" and k == 1:
+                # A fit that failed: undefined parameters, not converged (the report skips it).
+                st["fit_fn"].update(nu=None, converged=False, termination="max_iterations")
             for name, dl in (("fit_fn_exp", 1.0), ("fit_fn_gauss", 2.0)):
                 fe = normalized_fit(laws[k]["nu"], laws[k]["b"], laws[k]["w"], dl)
                 st[name] = dict(fe, errors={kk: 0.03 * abs(v) for kk, v in fe.items()},
