@@ -321,6 +321,22 @@ def fig1(rec, out, fmts, states, chosen, hists):
     fig, axs = plt.subplots(2, 2, figsize=(10, 8))
     any_ = draw_distribution(rec, name, axs[0, 0], axs[0, 1], axs[1, 0], chosen, hists, "fn",
                              "fit_fn", fit_fn_density, "n")
+    # The exponential and Gaussian special cases for the most compressed state drawn, where the
+    # tail tells them apart (paper: the free delta captures the tail better than either).
+    if chosen:
+        last = chosen[-1]
+        k = last.get("state")
+        h = hists.hist(k, "hist_fn_lin")
+        for key, style, lab in (("fit_fn_exp", "--", r"$\delta = 1$"), ("fit_fn_gauss", ":", r"$\delta = 2$")):
+            f = fit_of(last, key)
+            if f is None or h is None:
+                continue
+            x = np.linspace(max(h["edges"][0], 1e-3), h["edges"][-1], 400)
+            y = fit_fn_density(x, f)
+            axs[0, 1].plot(x, y, style, color="0.3", lw=1.0, label=lab + f" (state {k})")
+            rec.put(name, "loglinear_special", f"{key}_state_{k}", state=k, x=x, y=y)
+        if "loglinear_special" in rec.data.get(name, {}):
+            axs[0, 1].legend(fontsize=7, loc="lower left")
     ax = axs[1, 1]
     markers = {"fn_sigma": ("o", r"$\sigma_n$", "full"), "fn_skewness": ("^", r"$\gamma_1$", "none"),
                "fn_excess_kurtosis": ("s", r"$\gamma_2$", "none")}
@@ -735,6 +751,15 @@ COLUMNS = [  # (key in the analysis JSON, column header of report.md, format)
     ("fit_fn.b", "bn", "{:.3f}"), ("fit_fn.w", "wn", "{:.3f}"), ("fit_fn.nu", "νn", "{:.3f}"),
     ("fit_ft.b", "bt", "{:.3f}"),
 ]
+# How good the fits are (SPEC.md Fits): reduced chi^2, distance of the fitted P(f~n) from
+# normalization and unit mean, and the AIC of the exponential / Gaussian special cases minus the
+# free fit's (positive: the free delta is preferred).
+QUALITY_COLUMNS = [
+    ("state", "state", "{}"), ("fit_fn.chi2_red", "χ²_red (fn)", "{:.3g}"),
+    ("fit_fn.norm_error", "norm error", "{:.2e}"), ("fit_fn.mean_error", "mean error", "{:.2e}"),
+    ("fit_fn_exp.delta_aic", "ΔAIC exp", "{:.3g}"), ("fit_fn_gauss.delta_aic", "ΔAIC gauss", "{:.3g}"),
+    ("fit_ft.chi2_red", "χ²_red (ft)", "{:.3g}"),
+]
 INTEGER_KEYS = ("state", "n_contacts", "n_rattlers", "indeterminacy")
 INDETERMINACY_KEYS = ("indeterminacy", "degree_of_indeterminacy", "indeterminacy_degree")
 
@@ -761,15 +786,16 @@ def lookup(s, key):
 
 
 def summary_rows(states):
+    """The two tables of report.md (states, fit quality) as columns and one row dict per state."""
     with_ind = any(math.isfinite(indeterminacy(s)) for s in states)
     cols = COLUMNS + ([("indeterminacy", "indeterminacy", "{:.0f}")] if with_ind else [])
     rows = []
     for s in states:
-        row = {key: lookup(s, key) for key, _, _ in COLUMNS}
+        row = {key: lookup(s, key) for key, _, _ in COLUMNS + QUALITY_COLUMNS}
         if with_ind:
             row["indeterminacy"] = indeterminacy(s)
         rows.append(row)
-    return cols, rows
+    return cols, QUALITY_COLUMNS, rows
 
 
 def csv_cell(key, v):
@@ -809,7 +835,7 @@ def shown_path(p, out):
     return rel if not rel.startswith("..") else p
 
 
-def write_report(out, args, states, cols, rows, rec, drawn, chosen, single, fmts, notes):
+def write_report(out, args, states, cols, qcols, rows, rec, drawn, chosen, single, fmts, notes):
     L = [f"# jamkit report: {args.run}", ""]
     jammed = [s for s in states if num(s.get("n_contacts")) > 0]
     mu = [num(s.get("friction")) for s in states if math.isfinite(num(s.get("friction")))]
@@ -830,6 +856,12 @@ def write_report(out, args, states, cols, rows, rec, drawn, chosen, single, fmts
           "|" + "---|" * len(cols)]
     for r in rows:
         L.append("| " + " | ".join(fmt_cell(r[key], f) for key, _, f in cols) + " |")
+    L += ["", "### Fit quality", "", "χ²_red of the P(f̃n) and P(f̃t) fits; how far the fitted "
+          "P(f̃n) is from normalization and from unit mean; AIC of the exponential (δ = 1) and "
+          "Gaussian (δ = 2) fits minus the free fit's (positive: the free δ is better).", "",
+          "| " + " | ".join(h for _, h, _ in qcols) + " |", "|" + "---|" * len(qcols)]
+    for r in rows:
+        L.append("| " + " | ".join(fmt_cell(r[key], f) for key, _, f in qcols) + " |")
     full = [f"[{n}]({n})" for n in ("analysis.json", "analysis.csv", "analysis.h5")
             if os.path.exists(os.path.join(out, n))]
     L += ["", "Machine-readable: [summary.csv](summary.csv), [summary.json](summary.json)"
@@ -946,20 +978,21 @@ def main(argv):
                     os.remove(p)
     drawn["fig6_force_chains"] = fig6(rec, out, fmts, args.run, single, jammed, states) if states else False
 
-    cols, rows = summary_rows(states)
+    cols, qcols, rows = summary_rows(states)
+    keys = [key for key, _, _ in cols] + [key for key, _, _ in qcols if key != "state"]
     with open(os.path.join(out, "summary.csv"), "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow([key for key, _, _ in cols])
+        w.writerow(keys)
         for r in rows:
-            w.writerow([csv_cell(key, r[key]) for key, _, _ in cols])
+            w.writerow([csv_cell(key, r[key]) for key in keys])
     with open(os.path.join(out, "summary.json"), "w") as f:
-        json.dump(clean({"columns": [key for key, _, _ in cols], "rows": rows}), f, indent=1)
+        json.dump(clean({"columns": keys, "rows": rows}), f, indent=1)
     with open(os.path.join(out, "figure_data.json"), "w") as f:
         json.dump(clean({"figures": rec.data, "missing": rec.missing, "drawn": drawn,
                          "notes": notes, "chosen_states": [s.get("state") for s in chosen],
                          "single_state": single.get("state") if single else None,
                          "runs": [r[0] for r in runs]}), f)
-    write_report(out, args, states, cols, rows, rec, drawn, chosen, single, fmts, notes)
+    write_report(out, args, states, cols, qcols, rows, rec, drawn, chosen, single, fmts, notes)
     if not args.quiet:
         n = sum(1 for v in drawn.values() if v)
         print(f"report: {n} of {len(FIGURES)} figures, {len(states)} states -> {out}/report.md")

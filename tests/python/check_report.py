@@ -101,6 +101,10 @@ if 1 in expect:
                 continue
             c = f1[panel][f"fit_state_{k}"]
             close(c["y"], p_fn(np.array(c["x"]), by_state[k]["fit_fn"]), f"fig1 {panel} fit {k}", 1e-9)
+    last = chosen[-1]
+    for key in ("fit_fn_exp", "fit_fn_gauss"):
+        c = f1["loglinear_special"][f"{key}_state_{last}"]
+        close(c["y"], p_fn(np.array(c["x"]), by_state[last][key]), f"fig1 {key}", 1e-9)
     for key in ("fn_sigma", "fn_skewness", "fn_excess_kurtosis"):
         series_equal(f1["moments"][key], key)
 
@@ -210,7 +214,7 @@ for row, s in zip(rows, A):
         v = usable(s, "fit_fn")[p] if usable(s, "fit_fn") else np.nan
         close(float(row["fit_fn." + p]), v, f"summary fit_fn.{p}")
 md = open(os.path.join(rep, "report.md")).read()
-assert md.count("\n| ") == len(A) + 1, "one table row per state plus the header"
+assert md.count("\n| ") == 2 * (len(A) + 1), "two tables, one row per state plus the header"
 for q in expect:
     assert f"]({names[q]}.png)" in md, names[q]
 phrase = {"unjammed": "no jammed state", "frictionless": "frictionless run",
@@ -219,10 +223,21 @@ assert phrase in md, phrase
 print(f"report {mode}: ok ({len(A)} states, figures {sorted(expect)})")
 
 # The table of report.md: columns found by their header, values as printed from the analysis.
-lines = [l for l in md.splitlines() if l.startswith("| ")]
-head = [h.strip() for h in lines[0].strip("|").split("|")]
-for line, s in zip(lines[1:], A):
-    cells = dict(zip(head, [c.strip() for c in line.strip("|").split("|")]))
+def table(after):
+    """The rows of the first markdown table after the heading `after`."""
+    rows = []
+    for l in md.split(after, 1)[1].splitlines():
+        if l.startswith("| "):
+            rows.append([c.strip() for c in l.strip("|").split("|")])
+        elif rows and not l.startswith("|-"):
+            break
+    return rows[0], rows[1:]
+
+
+head, body = table("## States")
+assert len(body) == len(A)
+for cells_list, s in zip(body, A):
+    cells = dict(zip(head, cells_list))
     fit = usable(s, "fit_fn") or {}
     for header, value, fmt in (("⟨ξn⟩", s["mean_overlap"], "{:.3e}"), ("z", s["z"], "{:.3f}"),
                                ("Δz", s["delta_z"], "{:.3f}"), ("δn", fit.get("delta"), "{:.3f}"),
@@ -230,4 +245,14 @@ for line, s in zip(lines[1:], A):
                                ("νn", fit.get("nu"), "{:.3f}")):
         want = "–" if value is None else fmt.format(value)
         assert cells[header] == want, (header, cells[header], want)
-print(f"report.md table {mode}: ok")
+head, body = table("### Fit quality")
+assert len(body) == len(A)
+for cells_list, s in zip(body, A):
+    cells = dict(zip(head, cells_list))
+    fit = usable(s, "fit_fn") or {}
+    exp = usable(s, "fit_fn_exp") or {}
+    for header, value, fmt in (("norm error", fit.get("norm_error"), "{:.2e}"),
+                               ("ΔAIC exp", exp.get("delta_aic"), "{:.3g}")):
+        want = "–" if value is None else fmt.format(value)
+        assert cells[header] == want, (header, cells[header], want)
+print(f"report.md tables {mode}: ok")
