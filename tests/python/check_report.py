@@ -1,12 +1,13 @@
 """Checks a report directory against the analysis and run it was drawn from.
 
-usage: check_report.py REPORT_DIR FIXTURE_DIR MODE [COMPARE_JSON]
+usage: check_report.py REPORT_DIR FIXTURE_DIR MODE [COMPARE_JSON] [--chosen K,K,...] [--single K]
 
 MODE is the fixture's (full, one_state, unjammed, frictionless). Every array the report says it
 drew (figure_data.json) is compared with the analysis input (analysis.json, analysis.h5) or
 recomputed here from the run file (force-chain picture); the fit curves are recomputed from the
 fit parameters with SPEC.md's formulas. Exits non-zero with a message on the first mismatch.
 """
+import argparse
 import csv
 import json
 import math
@@ -16,8 +17,15 @@ import sys
 import h5py
 import numpy as np
 
-rep, fx, mode = sys.argv[1], sys.argv[2], sys.argv[3]
-compare = sys.argv[4] if len(sys.argv) > 4 else None
+ap = argparse.ArgumentParser()
+ap.add_argument("rep")
+ap.add_argument("fx")
+ap.add_argument("mode")
+ap.add_argument("compare", nargs="?")
+ap.add_argument("--chosen", help="states the report was asked to draw (--states)")
+ap.add_argument("--single", type=int, help="state of the single-state panels (--state)")
+args = ap.parse_args()
+rep, fx, mode, compare = args.rep, args.fx, args.mode, args.compare
 A = json.load(open(os.path.join(fx, "analysis.json")))["states"]
 H = h5py.File(os.path.join(fx, "analysis.h5"), "r")
 R = h5py.File(os.path.join(fx, "run.h5"), "r")
@@ -84,9 +92,12 @@ for q, name in names.items():
         assert not os.path.exists(png), png
 
 chosen = D["chosen_states"]
-assert chosen == [s["state"] for s in jammed][:4], chosen
+want = [int(v) for v in args.chosen.split(",")] if args.chosen else [s["state"] for s in jammed][:4]
+assert chosen == want, (chosen, want)
 single = D["single_state"]
-if jammed:
+if args.single is not None:
+    assert single == args.single, single
+elif jammed:
     assert single == jammed[-1]["state"]
 
 if 1 in expect:
@@ -101,7 +112,7 @@ if 1 in expect:
                 continue
             c = f1[panel][f"fit_state_{k}"]
             close(c["y"], p_fn(np.array(c["x"]), by_state[k]["fit_fn"]), f"fig1 {panel} fit {k}", 1e-9)
-    last = chosen[-1]
+    last = chosen[-1]  # the special cases are drawn for the last state drawn
     for key in ("fit_fn_exp", "fit_fn_gauss"):
         c = f1["loglinear_special"][f"{key}_state_{last}"]
         close(c["y"], p_fn(np.array(c["x"]), by_state[last][key]), f"fig1 {key}", 1e-9)

@@ -16,7 +16,8 @@ Forces are random, drawn so that the fits are known in advance:
     the sign is random.
   * overlap = fn / kn with kn = 1 (linear law); the lattice geometry is not the overlap source.
 The analysis quantities (moments, R_f, Pearson, z, histograms) are computed here with numpy
-from exactly the arrays written to run.h5, so the report can be checked against them.
+from exactly the arrays written to run.h5, so the report can be checked against them; they
+agree with `jamkit analyze` on these runs (null/0 conventions included).
 
 Modes: full (4 jammed states), one_state, unjammed (two states without contacts),
 frictionless (mu = 0: ft = 0, no f~t fit, no eta; the f~n fit of state 1 did not converge).
@@ -167,7 +168,7 @@ def main():
             g.attrs["tol"] = 1e-8
 
             st = dict(source="run.h5", state=k, n_particles=n, n_rattlers=0 if jammed else n,
-                      n_contacts=nc, mean_overlap=float(overlap.mean()) if nc else 0.0,
+                      n_contacts=nc, mean_overlap=float(overlap.mean()) if nc else None,
                       packing_fraction=phi, friction=mu, rattler_rule="fewer than 2 contacts",
                       mobilized_threshold=MOBILIZED, triangles=2 * n if jammed else 0)
             hg = h.create_group(f"analysis/states/{k}")
@@ -220,7 +221,8 @@ def main():
                                     b_error=0.01, chi2_red=1.3, converged=True,
                                     termination="converged")
             else:
-                st.update(mean_ft=None, ft_sigma=None, ft_skewness=None, ft_excess_kurtosis=None,
+                st.update(n_mobilized=None, mean_ft=0.0, ft_sigma=None, ft_skewness=None,
+                      ft_excess_kurtosis=None,
                           rf_weak=None, rf_strong=None, pearson_weak=None, pearson_strong=None,
                           fit_ft=None)
             hs = {"hist_fn_lin": hist(fnn, np.linspace(0, fnn.max() * 1.0001, 21)),

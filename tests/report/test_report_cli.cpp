@@ -27,9 +27,9 @@ std::string analysis_args(const std::string& fx) {
 }
 
 void check_report(const std::string& rep, const std::string& fx, const std::string& mode,
-                  const std::string& compare = "") {
+                  const std::string& extra = "") {
   const auto r = test::run_command(kPython + " " + kPy + "check_report.py " + rep + " " + fx + " " +
-                                   mode + (compare.empty() ? "" : " " + compare));
+                                   mode + " " + extra);
   INFO(r.output);
   CHECK(r.exit_code == 0);
 }
@@ -55,6 +55,18 @@ TEST_CASE("report draws the analysis of a run and writes its VTK series", "[cli]
   INFO(v.output);
   CHECK(v.exit_code == 0);
   CHECK_THAT(test::read_text(rep + "/report.md"), Catch::Contains("vtk/states.pvd"));
+}
+
+TEST_CASE("report draws the states it is asked for", "[cli]") {
+  test::TempDir dir;
+  const std::string fx = make_fixture(dir, "full");
+  const auto r = test::run_jamkit("report " + analysis_args(fx) + " -o " + dir.file("rep") +
+                                  " --formats png --states 3 1 --state 0");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  check_report(dir.file("rep"), fx, "full", "--chosen 3,1 --single 0");
+  const std::string md = test::read_text(dir.file("rep/report.md"));
+  CHECK_THAT(md, Catch::Contains("Distributions drawn for states 3, 1; single-state panels use state 0."));
 }
 
 TEST_CASE("report of a run with one state", "[cli]") {
