@@ -643,7 +643,10 @@ def fig6(rec, out, fmts, run, single, states, all_states):
         mu = st["friction_attr"]
     thr = mobilized_threshold(states)
     aspect = ly / lx
-    fig, ax = plt.subplots(figsize=(7.5, 7.5 * aspect + 1.2))
+    # Wider for large packings (about 1000 disks per 7.5 inches of width, up to 14 inches), so
+    # that a disk stays several points wide.
+    width = min(14.0, max(7.5, 7.5 * math.sqrt(n / 2000.0)))
+    fig, ax = plt.subplots(figsize=(width, width * aspect + 1.2))
     ax.set_xlim(0, lx)
     ax.set_ylim(0, ly)
     ax.set_aspect("equal")
