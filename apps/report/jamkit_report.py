@@ -34,6 +34,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
 try:
@@ -705,13 +706,12 @@ def fig6(rec, out, fmts, run, single, states, all_states):
         if mobil:
             # Contact point on the line of centres, r_i - xi/2 from the centre of i.
             t = (st["radius"][i] - 0.5 * st["overlap"][c]) / length
-            mob_pts.append((Box_wrap(st["x"][i] + t * dx, lx), Box_wrap(st["y"][i] + t * dy, ly)))
+            mob_pts.append((wrap_into(st["x"][i] + t * dx, lx), wrap_into(st["y"][i] + t * dy, ly)))
     ax.add_collection(LineCollection(segs, linewidths=widths, colors=colors, capstyle="butt"))
     if mob_pts:
         mp = np.array(mob_pts)
         ax.plot(mp[:, 0], mp[:, 1], "o", ms=max(2.0, 0.3 * 2 * pt_per_unit), mfc="none",
                 mec="tab:green", mew=1.2)
-    from matplotlib.lines import Line2D
     legend = [Line2D([], [], color="tab:blue", lw=2, label=r"weak ($\tilde f_n \leq 1$)"),
               Line2D([], [], color="tab:red", lw=4, label=r"strong ($\tilde f_n > 1$)")]
     if mob_pts:
@@ -739,7 +739,8 @@ def fig6(rec, out, fmts, run, single, states, all_states):
     return True
 
 
-def Box_wrap(v, l):
+def wrap_into(v, l):
+    """A coordinate wrapped into [0, l)."""
     return v - l * math.floor(v / l)
 
 

@@ -10,9 +10,7 @@ fit parameters with SPEC.md's formulas. Exits non-zero with a message on the fir
 import argparse
 import csv
 import json
-import math
 import os
-import sys
 
 import h5py
 import numpy as np

@@ -8,7 +8,6 @@ the run's (radius, fn, ft, overlap, i, j), recomputes the net force and torque o
 and eta = |ft|/(mu fn) here with numpy (SPEC.md sign convention), and that states.pvd lists
 both files of every state with increasing timesteps. MU = 0 means no eta array is expected.
 """
-import math
 import os
 import sys
 import xml.etree.ElementTree as ET
