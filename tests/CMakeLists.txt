@@ -37,3 +37,7 @@ target_include_directories(jamkit_network_tests PRIVATE ${CMAKE_SOURCE_DIR}/apps
 jamkit_add_tests(jamkit_solvers_tests
   SOURCES solvers/test_least_squares.cpp
   LIBS jamkit::solvers)
+jamkit_add_tests(jamkit_report_tests
+  SOURCES report/test_vtk.cpp report/test_report_cli.cpp
+  LIBS jamkit::core)
+target_compile_definitions(jamkit_report_tests PRIVATE JAMKIT_BUILD_DIR="${CMAKE_BINARY_DIR}")
