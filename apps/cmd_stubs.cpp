@@ -26,11 +26,6 @@ Runner add_generate(CLI::App& app, const GlobalOptions&) {
   };
 }
 
-Runner add_analyze(CLI::App& app, const GlobalOptions&) {
-  app.add_subcommand("analyze", "Analyse the contact network of a packing");
-  return [] { return not_built("analyze", "contact-network analysis, issue #4"); };
-}
-
 Runner add_rigidity(CLI::App& app, const GlobalOptions&) {
   app.add_subcommand("rigidity", "Rank of the equilibrium matrix and degree of force indeterminacy");
   return [] { return not_built("rigidity", "rigidity and indeterminacy, issue #6"); };

@@ -475,17 +475,27 @@ StoredState RunReader::read_state(std::size_t k) const {
   return s;
 }
 
+namespace {
+void write_group(hid_t f, const std::string& path, const std::string& group, const NamedArrays& a) {
+  // Create intermediate groups, replacing the leaf.
+  Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+  H5Pset_create_intermediate_group(lcpl.get(), 1);
+  if (H5Lexists(f, group.c_str(), H5P_DEFAULT) > 0) H5Ldelete(f, group.c_str(), H5P_DEFAULT);
+  Handle g(H5Gcreate2(f, group.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+  if (!g.valid()) write_failure(path, "create group " + group);
+  for (const auto& [k, v] : a.columns) write_dataset(g.get(), k, v, path);
+  for (const auto& [k, v] : a.attributes) write_attr(g.get(), k, v, path);
+  for (const auto& [k, v] : a.text_attributes) write_string_attr(g.get(), k, v, path);
+}
+}  // namespace
+
 void write_named_arrays(const std::string& path, const std::string& group, const NamedArrays& a) {
+  atomic_update(path, false, [&](hid_t f) { write_group(f, path, group, a); });
+}
+
+void write_named_arrays(const std::string& path, const std::map<std::string, NamedArrays>& groups) {
   atomic_update(path, false, [&](hid_t f) {
-    // Create intermediate groups, replacing the leaf.
-    Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
-    H5Pset_create_intermediate_group(lcpl.get(), 1);
-    if (H5Lexists(f, group.c_str(), H5P_DEFAULT) > 0) H5Ldelete(f, group.c_str(), H5P_DEFAULT);
-    Handle g(H5Gcreate2(f, group.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-    if (!g.valid()) write_failure(path, "create group " + group);
-    for (const auto& [k, v] : a.columns) write_dataset(g.get(), k, v, path);
-    for (const auto& [k, v] : a.attributes) write_attr(g.get(), k, v, path);
-    for (const auto& [k, v] : a.text_attributes) write_string_attr(g.get(), k, v, path);
+    for (const auto& [group, a] : groups) write_group(f, path, group, a);
   });
 }
 

@@ -101,6 +101,8 @@ struct NamedArrays {
   std::map<std::string, std::string> text_attributes;
 };
 void write_named_arrays(const std::string& path, const std::string& group, const NamedArrays& a);
+// Several groups (group path -> arrays) in one crash-safe update: one file copy, not one per group.
+void write_named_arrays(const std::string& path, const std::map<std::string, NamedArrays>& groups);
 NamedArrays read_named_arrays(const std::string& path, const std::string& group);
 
 }  // namespace jamkit::core

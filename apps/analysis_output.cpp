@@ -1,0 +1,235 @@
+#include "analysis_output.hpp"
+
+#include <cmath>
+#include <functional>
+
+#include <fmt/format.h>
+
+#include "jamkit/core/error.hpp"
+#include "jamkit/core/scene.hpp"
+
+namespace jamkit::apps {
+
+namespace {
+
+using nlohmann::ordered_json;
+
+ordered_json num(double v) { return std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr); }
+ordered_json count(std::int64_t v) { return v >= 0 ? ordered_json(v) : ordered_json(nullptr); }
+
+void flatten(const ordered_json& j, const std::string& prefix,
+             std::vector<std::pair<std::string, const ordered_json*>>& out) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
+    if (it->is_object()) flatten(*it, key, out);
+    else if (!it->is_array()) out.emplace_back(key, &*it);
+  }
+}
+
+std::string csv_cell(const ordered_json* v) {
+  if (v == nullptr || v->is_null()) return "NaN";
+  if (v->is_boolean()) return v->get<bool>() ? "true" : "false";
+  if (v->is_number_integer()) return std::to_string(v->get<std::int64_t>());
+  if (v->is_number()) return fmt::format("{}", v->get<double>());
+  const std::string s = v->is_string() ? v->get<std::string>() : v->dump();
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
+core::NamedArrays histogram_arrays(const network::Histogram& h) {
+  core::NamedArrays a;
+  a.columns["edges"] = h.edges;
+  a.columns["centers"] = h.centers();
+  a.columns["counts"] = h.counts;
+  a.columns["density"] = h.density();
+  a.columns["density_error"] = h.density_error();
+  a.attributes["n_samples"] = static_cast<double>(h.n_samples);
+  a.attributes["underflow"] = static_cast<double>(h.underflow);
+  a.attributes["overflow"] = static_cast<double>(h.overflow);
+  a.text_attributes["binning"] = h.logarithmic ? "logarithmic" : "linear";
+  return a;
+}
+
+std::string fmt_num(double v, const char* spec = "{:.4g}") {
+  return std::isfinite(v) ? fmt::format(fmt::runtime(spec), v) : std::string("n/a");
+}
+std::string fmt_count(std::int64_t v) { return v >= 0 ? std::to_string(v) : std::string("n/a"); }
+
+}  // namespace
+
+double resolve_friction(double override_mu, const core::Packing& p, const std::string& scene_text,
+                        const std::string& source) {
+  if (!std::isnan(override_mu)) {
+    if (!(std::isfinite(override_mu) && override_mu >= 0.0))
+      throw core::InputError("", 0, "--mu", core::format_value(override_mu), "must be finite and >= 0");
+    return override_mu;
+  }
+  if (std::isfinite(p.friction)) return p.friction;
+  if (!scene_text.empty()) {
+    try {
+      return core::parse_scene(scene_text, source + ": scene").contact.friction;
+    } catch (const core::InputError& e) {
+      throw core::InputError(source, 0, "friction", "",
+                             fmt::format("not recorded, and the stored scene does not parse ({}): "
+                                         "give --mu (0 for frictionless)", e.what()));
+    }
+  }
+  throw core::InputError(source, 0, "friction", "",
+                         "not recorded (no `friction` attribute, no scene text): give --mu "
+                         "(0 for frictionless)");
+}
+
+ordered_json state_json(const network::AnalysisReport& r, const std::string& source,
+                        std::int64_t state) {
+  ordered_json j;
+  j["source"] = source;
+  j["state"] = state >= 0 ? ordered_json(state) : ordered_json(nullptr);
+  j["n_particles"] = count(r.n_particles);
+  j["n_rattlers"] = count(r.n_rattlers);
+  j["n_contacts"] = count(r.n_contacts);
+  j["z"] = num(r.z);
+  j["n_mobilized"] = count(r.n_mobilized);
+  j["z_iso"] = num(r.z_iso);
+  j["delta_z"] = num(r.delta_z);
+  j["mean_overlap"] = num(r.mean_overlap);
+  j["packing_fraction"] = num(r.packing_fraction);
+  j["friction"] = num(r.friction);
+  j["mean_fn"] = num(r.mean_fn);
+  j["mean_ft"] = num(r.mean_ft);
+  j["fn_sigma"] = num(r.fn_sigma);
+  j["fn_skewness"] = num(r.fn_skewness);
+  j["fn_excess_kurtosis"] = num(r.fn_excess_kurtosis);
+  j["ft_sigma"] = num(r.ft_sigma);
+  j["ft_skewness"] = num(r.ft_skewness);
+  j["ft_excess_kurtosis"] = num(r.ft_excess_kurtosis);
+  j["rf_weak"] = num(r.rf_weak);
+  j["rf_strong"] = num(r.rf_strong);
+  j["pearson_weak"] = num(r.pearson_weak);
+  j["pearson_strong"] = num(r.pearson_strong);
+  j["triangles"] = count(r.triangles);
+  j["n_weak"] = count(r.n_weak);
+  j["n_strong"] = count(r.n_strong);
+  j["z_weak"] = num(r.z_weak);
+  j["z_strong"] = num(r.z_strong);
+  j["rattler_rule"] = r.rattler_rule;
+  j["mobilized_threshold"] = num(r.mobilized_threshold);
+  // Beyond the contract.
+  j["frictional"] = r.frictional;
+  j["n_nonrattlers"] = count(r.n_nonrattlers);
+  j["n_force_contacts"] = count(r.n_force_contacts);
+  j["z_all"] = num(r.z_all);
+  j["rattler_min_contacts"] = r.rattler_min_contacts;
+  j["rattler_cascade_rounds"] = r.rattler_cascade_rounds;
+  j["mean_eta"] = num(r.mean_eta);
+  j["n_eta_above_one"] = count(r.n_eta_above_one);
+  j["max_overlap_mismatch"] = num(r.max_overlap_mismatch);
+  j["seconds"] = {{"graph", num(r.graph_s)}, {"stats", num(r.stats_s)},
+                  {"histograms", num(r.hist_s)}, {"total", num(r.total_s)}};
+  return j;
+}
+
+std::string csv_table(const std::vector<ordered_json>& states) {
+  std::vector<std::string> cols;
+  std::vector<std::vector<std::pair<std::string, const ordered_json*>>> flat(states.size());
+  for (std::size_t s = 0; s < states.size(); ++s) {
+    flatten(states[s], "", flat[s]);
+    for (const auto& [k, v] : flat[s])
+      if (std::find(cols.begin(), cols.end(), k) == cols.end()) cols.push_back(k);
+  }
+  std::string out;
+  for (std::size_t c = 0; c < cols.size(); ++c) out += (c ? "," : "") + cols[c];
+  out += "\n";
+  for (const auto& row : flat) {
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      const ordered_json* v = nullptr;
+      for (const auto& [k, val] : row)
+        if (k == cols[c]) v = val;
+      out += (c ? "," : "") + csv_cell(v);
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+std::string histogram_base(std::int64_t state) {
+  return state >= 0 ? fmt::format("/analysis/states/{}", state) : std::string("/analysis/lammps");
+}
+
+std::map<std::string, core::NamedArrays> histogram_groups(const network::AnalysisReport& r,
+                                                          const std::string& base) {
+  std::map<std::string, core::NamedArrays> g;
+  // The base group sorts before its children, so writing the map in order first replaces the
+  // state's old analysis, then adds the new subgroups.
+  core::NamedArrays& b = g[base];
+  b.attributes["friction"] = r.friction;
+  b.attributes["mobilized_threshold"] = r.mobilized_threshold;
+  b.attributes["n_force_contacts"] = static_cast<double>(r.n_force_contacts);
+  b.text_attributes["rattler_rule"] = r.rattler_rule;
+  const std::pair<const char*, const network::Histogram*> hists[] = {
+      {"hist_fn_lin", &r.hist_fn_lin},   {"hist_fn_log", &r.hist_fn_log},
+      {"hist_ft_lin", &r.hist_ft_lin},   {"hist_ft_log", &r.hist_ft_log},
+      {"hist_eta_lin", &r.hist_eta_lin}, {"hist_eta_weak", &r.hist_eta_weak},
+      {"hist_eta_strong", &r.hist_eta_strong}};
+  for (const auto& [name, h] : hists)
+    if (!h->empty()) g[base + "/" + name] = histogram_arrays(*h);
+  if (!r.scatter_fn_normalized.empty()) {
+    core::NamedArrays& s = g[base + "/scatter"];
+    s.columns["fn_normalized"] = r.scatter_fn_normalized;
+    if (!r.scatter_eta.empty()) s.columns["eta"] = r.scatter_eta;
+    s.attributes["n_samples"] = static_cast<double>(r.scatter_fn_normalized.size());
+  }
+  return g;
+}
+
+std::string summary_text(const network::AnalysisReport& r, const std::string& title, bool verbose) {
+  std::string s = fmt::format("{}: N = {}, N' = {} ({} rattlers; {}), Nc = {}\n", title,
+                              r.n_particles, r.n_nonrattlers, r.n_rattlers, r.rattler_rule, r.n_contacts);
+  if (r.n_force_contacts == 0) return s + "  no force-bearing contact: an unjammed state\n";
+  s += fmt::format("  <xi_n> = {}  phi = {}  mu = {}\n", fmt_num(r.mean_overlap), fmt_num(r.packing_fraction, "{:.5f}"),
+                   fmt_num(r.friction));
+  s += fmt::format("  z = {}  z_iso = {} (N_m = {}, eta > {})  delta_z = {}  triangles = {}\n",
+                   fmt_num(r.z, "{:.4f}"), fmt_num(r.z_iso, "{:.4f}"), fmt_count(r.n_mobilized),
+                   r.mobilized_threshold, fmt_num(r.delta_z, "{:.4f}"), fmt_count(r.triangles));
+  s += fmt::format("  f~n: <fn> = {}  sigma = {}  skewness = {}  excess kurtosis = {}\n",
+                   fmt_num(r.mean_fn), fmt_num(r.fn_sigma), fmt_num(r.fn_skewness), fmt_num(r.fn_excess_kurtosis));
+  s += fmt::format("  f~t: <|ft|> = {}  sigma = {}  skewness = {}  excess kurtosis = {}\n",
+                   fmt_num(r.mean_ft), fmt_num(r.ft_sigma), fmt_num(r.ft_skewness), fmt_num(r.ft_excess_kurtosis));
+  s += fmt::format("  weak/strong: {} / {} contacts, z {} / {}, R_f {} / {}, pearson(fn, eta) {} / {}\n",
+                   r.n_weak, r.n_strong, fmt_num(r.z_weak, "{:.4f}"), fmt_num(r.z_strong, "{:.4f}"),
+                   fmt_num(r.rf_weak), fmt_num(r.rf_strong), fmt_num(r.pearson_weak), fmt_num(r.pearson_strong));
+  if (verbose) {
+    s += fmt::format("  force sample (fn > 0, rattlers included) = {}, z_all = {}, cascade rounds = {}\n",
+                     r.n_force_contacts, fmt_num(r.z_all, "{:.4f}"), r.rattler_cascade_rounds);
+    s += fmt::format("  <eta> = {}, eta > 1 (Coulomb violations) = {}, max overlap mismatch = {}\n",
+                     fmt_num(r.mean_eta), fmt_count(r.n_eta_above_one), fmt_num(r.max_overlap_mismatch, "{:.3g}"));
+    s += fmt::format("  seconds: graph {:.2e}, stats {:.2e}, histograms {:.2e}, total {:.2e}\n",
+                     r.graph_s, r.stats_s, r.hist_s, r.total_s);
+  }
+  if (r.n_eta_above_one > 0)
+    s += fmt::format("  warning: {} contacts exceed the Coulomb limit (eta > 1): is mu = {} right?\n",
+                     r.n_eta_above_one, r.friction);
+  return s;
+}
+
+std::string table_text(const std::vector<ordered_json>& states) {
+  const auto cell = [](const ordered_json& j, const char* key, const char* spec) {
+    const auto it = j.find(key);
+    if (it == j.end() || it->is_null()) return std::string("n/a");
+    if (it->is_number_integer()) return std::to_string(it->get<std::int64_t>());
+    return fmt::format(fmt::runtime(spec), it->get<double>());
+  };
+  std::string s = fmt::format("{:>5} {:>10} {:>7} {:>7} {:>7} {:>8} {:>8} {:>7} {:>7} {:>8} {:>8}\n", "state",
+                              "<xi_n>", "z", "z_iso", "dz", "rattlers", "contacts", "sig_fn", "sig_ft",
+                              "rf_weak", "rf_strong");
+  for (const auto& j : states)
+    s += fmt::format("{:>5} {:>10} {:>7} {:>7} {:>7} {:>8} {:>8} {:>7} {:>7} {:>8} {:>8}\n",
+                     cell(j, "state", "{}"), cell(j, "mean_overlap", "{:.3e}"), cell(j, "z", "{:.4f}"),
+                     cell(j, "z_iso", "{:.4f}"), cell(j, "delta_z", "{:.4f}"), cell(j, "n_rattlers", "{}"),
+                     cell(j, "n_contacts", "{}"), cell(j, "fn_sigma", "{:.4f}"), cell(j, "ft_sigma", "{:.4f}"),
+                     cell(j, "rf_weak", "{:.4f}"), cell(j, "rf_strong", "{:.4f}"));
+  return s;
+}
+
+}  // namespace jamkit::apps

@@ -1,0 +1,54 @@
+// Turning network::AnalysisReport values into the output contract of docs/analysis-output.md:
+// the per-state JSON object, the CSV table, the HDF5 histogram groups, the terminal summary.
+// Shared by `jamkit analyze` and `jamkit report` (which runs the analysis in-process).
+//
+//   auto r = network::analyze(packing, opt);
+//   nlohmann::ordered_json j = apps::state_json(r, "run.h5", 3);   // extend: j["fit_fn"] = ...
+//   core::write_named_arrays("run.h5", apps::histogram_groups(r, apps::histogram_base(3)));
+//   std::string csv = apps::csv_table({j, ...});
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "jamkit/core/run_store.hpp"
+#include "jamkit/network/analysis.hpp"
+
+namespace jamkit::apps {
+
+// mu for the analysis of a state: `override_mu` when given (not NaN), else the state's
+// `friction` attribute, else the scene text's contact.friction. Throws InputError naming
+// `source` and asking for --mu when none is known.
+double resolve_friction(double override_mu, const core::Packing& p, const std::string& scene_text,
+                        const std::string& source);
+
+// The JSON object of one state with every contract key (NaN -> null, count -1 -> null).
+// state < 0 writes "state": null (imported packings). The one place per-state keys are made:
+// add further keys (fits) to the returned object.
+nlohmann::ordered_json state_json(const network::AnalysisReport& r, const std::string& source,
+                                  std::int64_t state);
+
+// One CSV row per object: columns are the union of scalar keys in first-seen order, nested
+// objects flattened as `a.b`, null -> NaN, strings quoted when needed. Header line first.
+std::string csv_table(const std::vector<nlohmann::ordered_json>& states);
+
+// HDF5 group of a state's histograms: /analysis/states/<k> (state < 0: /analysis/lammps).
+std::string histogram_base(std::int64_t state);
+
+// Groups to write with core::write_named_arrays(path, groups): `base` itself (attributes only;
+// writing it first replaces any older analysis of the state), then base/hist_fn_lin, ...,
+// base/scatter. Histograms that are undefined for the state (f~t without tangential force,
+// eta when frictionless, everything without contacts) are left out.
+std::map<std::string, core::NamedArrays> histogram_groups(const network::AnalysisReport& r,
+                                                          const std::string& base);
+
+// Terminal output: a few lines for one state; `verbose` adds every number and the timings.
+std::string summary_text(const network::AnalysisReport& r, const std::string& title, bool verbose);
+// One table over states (state, <xi_n>, z, z_iso, delta_z, ...), header included.
+std::string table_text(const std::vector<nlohmann::ordered_json>& states);
+
+}  // namespace jamkit::apps

@@ -1,0 +1,160 @@
+// jamkit analyze — contact-network observables of jamkit run states or LAMMPS dumps
+// (docs/analysis.md; output contract docs/analysis-output.md; LAMMPS recipe docs/lammps.md).
+//
+//   jamkit analyze run.h5 --state 3 --json s3.json
+//   jamkit analyze run.h5 --all --json all.json --csv all.csv
+//   jamkit analyze --lammps-atoms atoms.dump --lammps-contacts contacts.dump --mu 0.5 --json l.json
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "analysis_output.hpp"
+#include "commands.hpp"
+#include "jamkit/core/error.hpp"
+#include "jamkit/core/lammps_dump.hpp"
+#include "jamkit/core/run_store.hpp"
+
+namespace jamkit::apps {
+
+namespace {
+
+struct AnalyzeArgs {
+  std::string run;
+  int state = -1;
+  bool all = false;
+  std::string lammps_atoms, lammps_contacts;
+  std::string contact_columns = core::LammpsContactColumns{}.to_string();
+  double mu = core::kNaN;
+  std::string json, csv, hist;
+  bool no_hist = false;
+  network::AnalysisOptions opt;
+};
+
+void write_file(const std::string& path, const std::string& text, const char* flag) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw core::InputError(path, 0, flag, path, "cannot open for writing");
+  out << text;
+  if (!out.flush()) throw core::InputError(path, 0, flag, path, "write failed");
+}
+
+int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
+  const bool lammps = !a.lammps_atoms.empty() || !a.lammps_contacts.empty();
+  if (lammps && !a.run.empty())
+    throw core::InputError("", 0, "run", a.run, "give either a run file or --lammps-atoms/--lammps-contacts, not both");
+  if (!lammps && a.run.empty())
+    throw core::InputError("", 0, "input", "", "give a run file (RUN.h5) or --lammps-atoms A --lammps-contacts C");
+  if (lammps && (a.lammps_atoms.empty() || a.lammps_contacts.empty()))
+    throw core::InputError("", 0, a.lammps_atoms.empty() ? "--lammps-atoms" : "--lammps-contacts", "",
+                           "both LAMMPS dumps are needed (atoms and contacts)");
+  if (lammps && (a.all || a.state >= 0))
+    throw core::InputError("", 0, a.all ? "--all" : "--state", "", "applies to run files only");
+  if (a.all && a.state >= 0) throw core::InputError("", 0, "--state", std::to_string(a.state), "not with --all");
+  a.opt.validate();
+  const bool quiet = g.quiet, verbose = g.verbose;
+
+  std::vector<nlohmann::ordered_json> objects;
+  std::map<std::string, core::NamedArrays> groups;
+  std::string source;
+
+  if (lammps) {
+    const auto columns = core::LammpsContactColumns::parse(a.contact_columns, "--contact-columns");
+    core::LammpsImport imp = core::read_lammps_dumps(a.lammps_atoms, a.lammps_contacts, columns);
+    source = a.lammps_contacts;
+    if (std::isnan(a.mu))
+      throw core::InputError(a.lammps_contacts, 0, "friction", "",
+                             "LAMMPS dumps do not record mu: give --mu (0 for frictionless)");
+    network::AnalysisOptions opt = a.opt;
+    opt.friction = resolve_friction(a.mu, imp.packing, "", source);
+    const auto r = network::analyze(imp.packing, opt);
+    auto j = state_json(r, source, -1);
+    j["lammps_atoms"] = a.lammps_atoms;
+    j["lammps_timestep"] = imp.timestep;
+    j["lammps_contact_columns"] = columns.to_string();
+    j["lammps_contact_rows"] = imp.n_contact_rows;
+    j["lammps_max_dist_mismatch"] = std::isfinite(imp.max_dist_mismatch) ? nlohmann::ordered_json(imp.max_dist_mismatch) : nlohmann::ordered_json(nullptr);
+    if (!quiet) fmt::print("{}", summary_text(r, fmt::format("{} (LAMMPS, timestep {})", source, imp.timestep), verbose));
+    if (!imp.tangential && r.frictional && !quiet)
+      fmt::print("  note: the contact layout has no ftx, fty: tangential forces taken as 0\n");
+    objects.push_back(std::move(j));
+    if (!a.hist.empty() && !a.no_hist) groups = histogram_groups(r, histogram_base(-1));
+  } else {
+    core::RunReader reader(a.run);
+    source = a.run;
+    if (reader.n_states() == 0) throw core::InputError(a.run, 0, "states", "0", "the run holds no state");
+    std::vector<std::size_t> states;
+    if (a.all) {
+      for (std::size_t k = 0; k < reader.n_states(); ++k) states.push_back(k);
+    } else {
+      const std::size_t k = a.state >= 0 ? static_cast<std::size_t>(a.state) : reader.n_states() - 1;
+      states.push_back(k);  // read_state names the valid range when k is out of it
+    }
+    const std::string scene_text = reader.scene_text();
+    core::Progress bar("analyze", states.size(), states.size() > 1 ? g.verbosity() : core::Verbosity::quiet);
+    std::vector<network::AnalysisReport> reports;
+    for (std::size_t q = 0; q < states.size(); ++q) {
+      const std::size_t k = states[q];
+      const core::StoredState s = reader.read_state(k);
+      network::AnalysisOptions opt = a.opt;
+      opt.friction = resolve_friction(a.mu, s.packing, scene_text, fmt::format("{}:/states/{}", a.run, k));
+      auto r = network::analyze(s.packing, opt);
+      objects.push_back(state_json(r, source, static_cast<std::int64_t>(k)));
+      if (!a.no_hist) groups.merge(histogram_groups(r, histogram_base(static_cast<std::int64_t>(k))));
+      if (!quiet && !a.all) fmt::print("{}", summary_text(r, fmt::format("{} state {}", a.run, k), verbose));
+      bar.update(q + 1, fmt::format("state {}", k));
+    }
+    bar.finish(fmt::format("{} states", states.size()));
+    if (!quiet && a.all) fmt::print("{}", table_text(objects));
+  }
+
+  if (!a.json.empty()) {
+    nlohmann::ordered_json out;
+    if (a.all) {
+      out["source"] = source;
+      out["states"] = objects;
+    } else {
+      out = objects.front();
+    }
+    write_file(a.json, out.dump(2) + "\n", "--json");
+  }
+  if (!a.csv.empty()) write_file(a.csv, csv_table(objects), "--csv");
+  if (!groups.empty()) {
+    const std::string target = a.hist.empty() ? a.run : a.hist;
+    core::write_named_arrays(target, groups);
+    if (verbose) fmt::print("histograms written to {}:/analysis\n", target);
+  }
+  return 0;
+}
+
+}  // namespace
+
+Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
+  auto* cmd = app.add_subcommand("analyze", "Analyse the contact network of a packing");
+  auto a = std::make_shared<AnalyzeArgs>();
+  cmd->add_option("run", a->run, "jamkit run file (HDF5)");
+  cmd->add_option("--state", a->state, "State to analyse (default: the last one)")->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--all", a->all, "Analyse every state of the run: one table against <xi_n>");
+  cmd->add_option("--lammps-atoms", a->lammps_atoms, "LAMMPS atom dump (dump custom: id x y radius ...)");
+  cmd->add_option("--lammps-contacts", a->lammps_contacts, "LAMMPS local dump of the contacts");
+  cmd->add_option("--contact-columns", a->contact_columns,
+                  "Roles of the local dump's columns, comma separated (id1 id2 dist fn fnx fny ftx fty ftmag skip)")
+      ->capture_default_str();
+  cmd->add_option("--mu", a->mu, "Friction coefficient (sets or overrides the file's; 0 = frictionless)");
+  cmd->add_option("--json", a->json, "Write the results as JSON");
+  cmd->add_option("--csv", a->csv, "Write the results as CSV (one row per state)");
+  cmd->add_option("--hist", a->hist, "HDF5 file for the histograms (default for a run file: the run file)");
+  cmd->add_flag("--no-hist", a->no_hist, "Do not write histograms");
+  cmd->add_option("--mobilized-threshold", a->opt.mobilized_threshold, "eta above this is fully mobilized")
+      ->capture_default_str();
+  cmd->add_option("--rattler-min-contacts", a->opt.rattler_min_contacts,
+                  "Rattler: fewer than this many force-bearing contacts (0 = 2 frictional, 3 frictionless)")
+      ->capture_default_str();
+  cmd->add_option("--bins", a->opt.lin_bins, "Linear bins of f~n and f~t")->capture_default_str();
+  cmd->add_option("--log-bins", a->opt.log_bins, "Logarithmic bins of f~n and f~t")->capture_default_str();
+  cmd->add_option("--log-min", a->opt.log_min, "Lowest logarithmic edge of f~n and f~t")->capture_default_str();
+  cmd->add_option("--eta-bins", a->opt.eta_bins, "Bins of eta in [0, 1]")->capture_default_str();
+  return [a, &g] { return run_analyze(*a, g); };
+}
+
+}  // namespace jamkit::apps
