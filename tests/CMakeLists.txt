@@ -25,6 +25,9 @@ jamkit_add_tests(jamkit_core_tests
   SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp
   LIBS jamkit::core)
 
+# The analysis output code of apps/ (shared with `jamkit report`) is compiled in for its tests.
 jamkit_add_tests(jamkit_network_tests
-  SOURCES network/test_rattlers.cpp
-  LIBS jamkit::network)
+  SOURCES network/test_rattlers.cpp network/test_analysis.cpp network/test_lammps.cpp
+          network/test_analyze_cli.cpp ${CMAKE_SOURCE_DIR}/apps/analysis_output.cpp
+  LIBS jamkit::network nlohmann_json::nlohmann_json)
+target_include_directories(jamkit_network_tests PRIVATE ${CMAKE_SOURCE_DIR}/apps)
