@@ -85,6 +85,8 @@ Histogram make_histogram(const std::vector<double>& values, double lo, double hi
   h.edges.back() = hi;
   h.counts.assign(static_cast<std::size_t>(n), 0.0);
   h.n_samples = static_cast<std::int64_t>(values.size());
+  const std::size_t nb = h.counts.size();
+  const double scale = logarithmic ? n / std::log(hi / lo) : n / (hi - lo);
   for (double v : values) {
     if (v < lo) {
       ++h.underflow;
@@ -92,9 +94,12 @@ Histogram make_histogram(const std::vector<double>& values, double lo, double hi
       ++h.overflow;
     } else {
       // Bin b holds [e_b, e_{b+1}); the last bin is closed so that the largest value counts.
-      auto it = std::upper_bound(h.edges.begin(), h.edges.end(), v);
-      std::size_t b = static_cast<std::size_t>(it - h.edges.begin());
-      b = b == 0 ? 0 : std::min(b - 1, h.counts.size() - 1);
+      // The arithmetic guess is corrected against the stored edges, so a value on an edge
+      // lands in the bin those edges say.
+      const double g = (logarithmic ? std::log(v / lo) : v - lo) * scale;
+      std::size_t b = g > 0.0 ? std::min(static_cast<std::size_t>(g), nb - 1) : 0;
+      while (b > 0 && v < h.edges[b]) --b;
+      while (b + 1 < nb && v >= h.edges[b + 1]) ++b;
       h.counts[b] += 1.0;
     }
   }
