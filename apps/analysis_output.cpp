@@ -120,8 +120,8 @@ ordered_json state_json(const network::AnalysisReport& r, const std::string& sou
   j["n_nonrattlers"] = count(r.n_nonrattlers);
   j["n_force_contacts"] = count(r.n_force_contacts);
   j["z_all"] = num(r.z_all);
-  j["rattler_min_contacts"] = r.rattler_min_contacts;
-  j["rattler_cascade_rounds"] = r.rattler_cascade_rounds;
+  j["rattler_min_contacts"] = count(r.rattler_min_contacts);
+  j["rattler_cascade_rounds"] = count(r.rattler_cascade_rounds);
   j["mean_eta"] = num(r.mean_eta);
   j["n_eta_above_one"] = count(r.n_eta_above_one);
   j["max_overlap_mismatch"] = num(r.max_overlap_mismatch);

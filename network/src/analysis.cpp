@@ -1,6 +1,7 @@
 #include "jamkit/network/analysis.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <limits>
 
@@ -73,6 +74,7 @@ std::vector<double> Histogram::density_error() const {
 
 Histogram make_histogram(const std::vector<double>& values, double lo, double hi, int n,
                          bool logarithmic) {
+  assert(n >= 1 && hi > lo && (!logarithmic || lo > 0.0));
   Histogram h;
   h.logarithmic = logarithmic;
   h.edges.resize(static_cast<std::size_t>(n) + 1);
@@ -97,7 +99,7 @@ Histogram make_histogram(const std::vector<double>& values, double lo, double hi
       // The arithmetic guess is corrected against the stored edges, so a value on an edge
       // lands in the bin those edges say.
       const double g = (logarithmic ? std::log(v / lo) : v - lo) * scale;
-      std::size_t b = g > 0.0 ? std::min(static_cast<std::size_t>(g), nb - 1) : 0;
+      std::size_t b = g >= static_cast<double>(nb) ? nb - 1 : g > 0.0 ? static_cast<std::size_t>(g) : 0;
       while (b > 0 && v < h.edges[b]) --b;
       while (b + 1 < nb && v >= h.edges[b + 1]) ++b;
       h.counts[b] += 1.0;

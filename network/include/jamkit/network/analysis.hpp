@@ -136,7 +136,8 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b);
 std::int64_t count_triangles(std::size_t n, const std::vector<std::int32_t>& i,
                              const std::vector<std::int32_t>& j);
 
-// Histograms over fixed edges: [lo, hi] split into n bins, linear or logarithmic (lo > 0).
+// Histograms over fixed edges: [lo, hi] split into n bins, linear or logarithmic. Contract
+// (asserted): n >= 1, hi > lo, and lo > 0 for logarithmic bins.
 // The last bin includes hi.
 Histogram make_histogram(const std::vector<double>& values, double lo, double hi, int n,
                          bool logarithmic);
