@@ -33,9 +33,13 @@ std::string csv_cell(const ordered_json* v) {
   if (v->is_number()) return fmt::format("{}", v->get<double>());
   const std::string s = v->is_string() ? v->get<std::string>() : v->dump();
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-  return q + "\"";
+  std::string q(1, '"');
+  for (char ch : s) {
+    q += ch;
+    if (ch == '"') q += ch;  // a quote inside a cell is doubled
+  }
+  q += '"';
+  return q;
 }
 
 core::NamedArrays histogram_arrays(const network::Histogram& h) {
@@ -139,14 +143,18 @@ std::string csv_table(const std::vector<ordered_json>& states) {
       if (std::find(cols.begin(), cols.end(), k) == cols.end()) cols.push_back(k);
   }
   std::string out;
-  for (std::size_t c = 0; c < cols.size(); ++c) out += (c ? "," : "") + cols[c];
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    if (c) out += ',';
+    out += cols[c];
+  }
   out += "\n";
   for (const auto& row : flat) {
     for (std::size_t c = 0; c < cols.size(); ++c) {
       const ordered_json* v = nullptr;
       for (const auto& [k, val] : row)
         if (k == cols[c]) v = val;
-      out += (c ? "," : "") + csv_cell(v);
+      if (c) out += ',';
+      out += csv_cell(v);
     }
     out += "\n";
   }

@@ -27,6 +27,7 @@ struct AnalyzeArgs {
   std::string lammps_atoms, lammps_contacts;
   std::string contact_columns = core::LammpsContactColumns{}.to_string();
   double mu = core::kNaN;
+  CLI::Option* mu_option = nullptr;  // to tell `--mu nan` from no --mu
   std::string json, csv, hist;
   bool no_hist = false;
   network::AnalysisOptions opt;
@@ -51,6 +52,8 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
   if (lammps && (a.all || a.state >= 0))
     throw core::InputError("", 0, a.all ? "--all" : "--state", "", "applies to run files only");
   if (a.all && a.state >= 0) throw core::InputError("", 0, "--state", std::to_string(a.state), "not with --all");
+  if (a.mu_option->count() > 0 && !(std::isfinite(a.mu) && a.mu >= 0.0))
+    throw core::InputError("", 0, "--mu", core::format_value(a.mu), "must be finite and >= 0");
   a.opt.validate();
   const bool quiet = g.quiet, verbose = g.verbose;
 
@@ -140,7 +143,7 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--contact-columns", a->contact_columns,
                   "Roles of the local dump's columns, comma separated (id1 id2 dist fn fnx fny ftx fty ftmag skip)")
       ->capture_default_str();
-  cmd->add_option("--mu", a->mu, "Friction coefficient (sets or overrides the file's; 0 = frictionless)");
+  a->mu_option = cmd->add_option("--mu", a->mu, "Friction coefficient (sets or overrides the file's; 0 = frictionless)");
   cmd->add_option("--json", a->json, "Write the results as JSON");
   cmd->add_option("--csv", a->csv, "Write the results as CSV (one row per state)");
   cmd->add_option("--hist", a->hist, "HDF5 file for the histograms (default for a run file: the run file)");

@@ -126,6 +126,9 @@ TEST_CASE("analyze: bad input exits with code 2 and says why", "[cli]") {
   CHECK_THAT(r.output, Catch::Contains("0..2"));
   r = test::run_jamkit("analyze " + run + " --mu -1");
   CHECK(r.exit_code == 2);
+  r = test::run_jamkit("analyze " + run + " --mu nan");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("--mu = nan"));
   r = test::run_jamkit("analyze --lammps-atoms " + kAtoms + " --lammps-contacts " + kContacts);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("--mu"));
