@@ -363,6 +363,17 @@ TEST_CASE("invariant under relabelling translation and periodic image shift", "[
       }
       check_same(ref, run(q, 0.5));
     }
+    // Near jamming forces are tiny: every criterion is relative, so scaling all forces by
+    // 1e-9 changes nothing but <fn> and <|ft|>.
+    {
+      core::Packing q = p;
+      for (auto& c : q.contacts) c.fn *= 1e-9, c.ft *= 1e-9;
+      const auto s = run(q, 0.5);
+      CHECK(s.mean_fn == Approx(1e-9 * ref.mean_fn));
+      network::AnalysisReport t = s;
+      t.mean_fn = ref.mean_fn, t.mean_ft = ref.mean_ft;
+      check_same(ref, t);
+    }
     // Shift some disks by whole box lengths (an image of themselves).
     {
       core::Packing q = p;

@@ -7,6 +7,7 @@
 
 #include "analysis_output.hpp"
 #include "helpers.hpp"
+#include "jamkit/core/error.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "network/packings.hpp"
 
@@ -113,6 +114,12 @@ TEST_CASE("analyze: mu zero and mu override", "[cli]") {
     CHECK(j[k].is_null());
   }
   CHECK(j["rattler_min_contacts"] == 3);
+  // Analysing a state again replaces its histogram groups: none of eta is left from mu = 0.5.
+  REQUIRE(test::run_jamkit("-q analyze " + run + " --state 0").exit_code == 0);
+  CHECK_NOTHROW(core::read_named_arrays(run, "/analysis/states/0/hist_eta_lin"));
+  REQUIRE(test::run_jamkit("-q analyze " + run + " --state 0 --mu 0").exit_code == 0);
+  CHECK_THROWS_AS(core::read_named_arrays(run, "/analysis/states/0/hist_eta_lin"), core::InputError);
+  CHECK_NOTHROW(core::read_named_arrays(run, "/analysis/states/0/hist_fn_lin"));
 }
 
 TEST_CASE("analyze: bad input exits with code 2 and says why", "[cli]") {

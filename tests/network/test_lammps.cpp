@@ -3,6 +3,10 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <algorithm>
+#include <iterator>
+#include <random>
+#include <sstream>
 #include <string>
 
 #include "helpers.hpp"
@@ -166,5 +170,50 @@ TEST_CASE("LAMMPS import: broken dumps give clear errors", "[unit]") {
     CHECK_THROWS_WITH(core::LammpsContactColumns::parse("id1,fn", "--contact-columns"),
                       Catch::Contains("id1 and id2"));
     CHECK_THROWS_AS(core::LammpsContactColumns::parse("id1,id2,ftx,fty", "--contact-columns"), core::InputError);
+  }
+}
+
+TEST_CASE("LAMMPS import: order of rows and of the pair does not matter", "[unit][property]") {
+  // Shuffle the atom rows and the contact rows, and list every other pair the other way round
+  // with the vector forces (which act on the first atom) negated: the same packing.
+  const auto lines = [](const std::string& text) {
+    std::vector<std::string> v;
+    std::size_t a = 0;
+    while (a < text.size()) {
+      const std::size_t b = text.find('\n', a);
+      v.push_back(text.substr(a, b - a));
+      a = b == std::string::npos ? text.size() : b + 1;
+    }
+    return v;
+  };
+  auto atoms = lines(test::read_text(kFixtureAtoms)), contacts = lines(test::read_text(kFixtureContacts));
+  std::mt19937_64 rng(5);
+  std::shuffle(atoms.begin() + 9, atoms.end(), rng);
+  std::shuffle(contacts.begin() + 9, contacts.end(), rng);
+  for (std::size_t k = 9; k < contacts.size(); k += 2) {
+    std::istringstream in(contacts[k]);
+    std::vector<std::string> w{std::istream_iterator<std::string>(in), {}};
+    REQUIRE(w.size() == 9);
+    std::swap(w[0], w[1]);
+    for (int c : {4, 5, 6, 7}) w[static_cast<std::size_t>(c)] = w[static_cast<std::size_t>(c)][0] == '-' ? w[static_cast<std::size_t>(c)].substr(1) : "-" + w[static_cast<std::size_t>(c)];
+    std::string row;
+    for (const auto& x : w) row += x + " ";
+    contacts[k] = row;
+  }
+  std::string a_text, c_text;
+  for (const auto& l : atoms) a_text += l + "\n";
+  for (const auto& l : contacts) c_text += l + "\n";
+  const Files f(a_text, c_text);
+  const auto ref = core::read_lammps_dumps(kFixtureAtoms, kFixtureContacts, {});
+  const auto m = f.read();
+  REQUIRE(m.packing.contacts.size() == ref.packing.contacts.size());
+  CHECK(m.packing.x == ref.packing.x);
+  for (std::size_t k = 0; k < m.packing.contacts.size(); ++k) {
+    const auto &u = m.packing.contacts[k], &v = ref.packing.contacts[k];
+    CHECK(u.i == v.i);
+    CHECK(u.j == v.j);
+    CHECK(u.fn == v.fn);
+    CHECK(u.ft == Approx(v.ft).margin(1e-15));
+    CHECK(u.overlap == Approx(v.overlap).margin(1e-15));
   }
 }
