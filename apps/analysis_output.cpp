@@ -86,7 +86,7 @@ double resolve_friction(double override_mu, const core::Packing& p, const std::s
 }
 
 ordered_json state_json(const network::AnalysisReport& r, const std::string& source,
-                        std::int64_t state) {
+                        std::int64_t state, const core::StateInfo* info) {
   ordered_json j;
   j["source"] = source;
   j["state"] = state >= 0 ? ordered_json(state) : ordered_json(nullptr);
@@ -129,6 +129,15 @@ ordered_json state_json(const network::AnalysisReport& r, const std::string& sou
   j["mean_eta"] = num(r.mean_eta);
   j["n_eta_above_one"] = count(r.n_eta_above_one);
   j["max_overlap_mismatch"] = num(r.max_overlap_mismatch);
+  if (info != nullptr) {
+    // The generating run's record: its <xi_n> may differ from mean_overlap above when its
+    // contact list holds pairs without force.
+    j["state_mean_overlap"] = num(info->mean_overlap);
+    j["max_residual"] = num(info->max_residual);
+    j["max_torque_residual"] = num(info->max_torque_residual);
+    j["tol"] = num(info->tol);
+    j["termination"] = info->termination;
+  }
   j["seconds"] = {{"graph", num(r.graph_s)}, {"stats", num(r.stats_s)},
                   {"histograms", num(r.hist_s)}, {"total", num(r.total_s)}};
   return j;

@@ -27,10 +27,12 @@ double resolve_friction(double override_mu, const core::Packing& p, const std::s
                         const std::string& source);
 
 // The JSON object of one state with every contract key (NaN -> null, count -1 -> null).
-// state < 0 writes "state": null (imported packings). The one place per-state keys are made:
-// add further keys (fits) to the returned object.
+// state < 0 writes "state": null (imported packings). With `info` (a stored state's record)
+// it adds what the generating run recorded: state_mean_overlap, max_residual,
+// max_torque_residual, tol, termination. The one place per-state keys are made: add further
+// keys (fits) to the returned object.
 nlohmann::ordered_json state_json(const network::AnalysisReport& r, const std::string& source,
-                                  std::int64_t state);
+                                  std::int64_t state, const core::StateInfo* info = nullptr);
 
 // One CSV row per object: columns are the union of scalar keys in first-seen order, nested
 // objects flattened as `a.b`, null -> NaN, strings quoted when needed. Header line first.

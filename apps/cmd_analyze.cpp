@@ -102,7 +102,7 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
       network::AnalysisOptions opt = a.opt;
       opt.friction = resolve_friction(a.mu, s.packing, scene_text, fmt::format("{}:/states/{}", a.run, k));
       auto r = network::analyze(s.packing, opt);
-      objects.push_back(state_json(r, source, static_cast<std::int64_t>(k)));
+      objects.push_back(state_json(r, source, static_cast<std::int64_t>(k), &s.info));
       if (!a.no_hist) groups.merge(histogram_groups(r, histogram_base(static_cast<std::int64_t>(k))));
       if (!quiet && !a.all) fmt::print("{}", summary_text(r, fmt::format("{} state {}", a.run, k), verbose));
       bar.update(q + 1, fmt::format("state {}", k));

@@ -61,6 +61,8 @@ TEST_CASE("analyze a run file: one state and all states", "[cli]") {
   }
   CHECK(s0["state"] == 0);
   CHECK(s0["friction"] == 0.5);  // from the scene text
+  CHECK(s0["state_mean_overlap"] == 1e-3);  // the run's record
+  CHECK(s0["tol"] == 1e-8);
   CHECK(s0["z"].is_number());
   CHECK(s0["n_mobilized"].is_number_integer());
   // Histograms went into the run file.
