@@ -4,6 +4,7 @@
 //   jamkit analyze run.h5 --state 3 --json s3.json
 //   jamkit analyze run.h5 --all --json all.json --csv all.csv
 //   jamkit analyze --lammps-atoms atoms.dump --lammps-contacts contacts.dump --mu 0.5 --json l.json
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -40,6 +41,21 @@ void write_file(const std::string& path, const std::string& text, const char* fl
   if (!out.flush()) throw core::InputError(path, 0, flag, path, "write failed");
 }
 
+// An existing --hist target must be HDF5 (its signature at offset 0 or at a user-block
+// boundary 512, 1024, ...), so that a typo does not end as an internal HDF5 error.
+void check_hist_target(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;  // created by the write
+  static const char sig[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
+  for (std::streamoff off = 0; off <= 8192; off = off == 0 ? 512 : 2 * off) {
+    char buf[8] = {};
+    in.seekg(off);
+    if (!in.read(buf, 8)) break;
+    if (std::equal(buf, buf + 8, sig)) return;
+  }
+  throw core::InputError(path, 0, "--hist", path, "exists and is not an HDF5 file");
+}
+
 int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
   const bool lammps = !a.lammps_atoms.empty() || !a.lammps_contacts.empty();
   if (lammps && !a.run.empty())
@@ -55,6 +71,7 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
   if (a.mu_option->count() > 0 && !(std::isfinite(a.mu) && a.mu >= 0.0))
     throw core::InputError("", 0, "--mu", core::format_value(a.mu), "must be finite and >= 0");
   a.opt.validate();
+  if (!a.hist.empty() && !a.no_hist) check_hist_target(a.hist);
   const bool quiet = g.quiet, verbose = g.verbose;
 
   std::vector<nlohmann::ordered_json> objects;

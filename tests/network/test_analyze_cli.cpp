@@ -135,6 +135,10 @@ TEST_CASE("analyze: bad input exits with code 2 and says why", "[cli]") {
   CHECK_THAT(r.output, Catch::Contains("0..2"));
   r = test::run_jamkit("analyze " + run + " --mu -1");
   CHECK(r.exit_code == 2);
+  test::write_text(dir.file("notes.txt"), "not hdf5\n");
+  r = test::run_jamkit("analyze " + run + " --hist " + dir.file("notes.txt"));
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("not an HDF5 file"));
   r = test::run_jamkit("analyze " + run + " --mu nan");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("--mu = nan"));
