@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -141,7 +142,15 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
   if (!a.csv.empty()) write_file(a.csv, csv_table(objects), "--csv");
   if (!groups.empty()) {
     const std::string target = a.hist.empty() ? a.run : a.hist;
-    core::write_named_arrays(target, groups);
+    try {
+      core::write_named_arrays(target, groups);
+    } catch (const std::runtime_error& e) {
+      if (dynamic_cast<const core::InputError*>(&e) != nullptr) throw;
+      // A read-only run file or folder: the JSON and CSV are written; say how to go on.
+      throw core::InputError(target, 0, "--hist", target,
+                             fmt::format("cannot write the histograms ({}): give --hist FILE "
+                                         "elsewhere or --no-hist", e.what()));
+    }
     if (verbose) fmt::print("histograms written to {}:/analysis\n", target);
   }
   return 0;

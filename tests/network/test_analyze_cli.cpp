@@ -139,6 +139,9 @@ TEST_CASE("analyze: bad input exits with code 2 and says why", "[cli]") {
   r = test::run_jamkit("analyze " + run + " --hist " + dir.file("notes.txt"));
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("not an HDF5 file"));
+  r = test::run_jamkit("analyze " + run + " --hist /no/such/dir/h.h5");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("--no-hist"));
   r = test::run_jamkit("analyze " + run + " --mu nan");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("--mu = nan"));
