@@ -175,14 +175,19 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--hist", a->hist, "HDF5 file for the histograms (default for a run file: the run file)");
   cmd->add_flag("--no-hist", a->no_hist, "Do not write histograms");
   cmd->add_option("--mobilized-threshold", a->opt.mobilized_threshold, "eta above this is fully mobilized")
+      ->check(CLI::Range(1e-300, 1.0))
       ->capture_default_str();
   cmd->add_option("--rattler-min-contacts", a->opt.rattler_min_contacts,
                   "Rattler: fewer than this many force-bearing contacts (0 = 2 frictional, 3 frictionless)")
+      ->check(CLI::Range(0, 64))
       ->capture_default_str();
-  cmd->add_option("--bins", a->opt.lin_bins, "Linear bins of f~n and f~t")->capture_default_str();
-  cmd->add_option("--log-bins", a->opt.log_bins, "Logarithmic bins of f~n and f~t")->capture_default_str();
-  cmd->add_option("--log-min", a->opt.log_min, "Lowest logarithmic edge of f~n and f~t")->capture_default_str();
-  cmd->add_option("--eta-bins", a->opt.eta_bins, "Bins of eta in [0, 1]")->capture_default_str();
+  const auto bins = CLI::Range(1, 1000000);
+  cmd->add_option("--bins", a->opt.lin_bins, "Linear bins of f~n and f~t")->check(bins)->capture_default_str();
+  cmd->add_option("--log-bins", a->opt.log_bins, "Logarithmic bins of f~n and f~t")->check(bins)->capture_default_str();
+  cmd->add_option("--log-min", a->opt.log_min, "Lowest logarithmic edge of f~n and f~t, in (0, 1)")
+      ->check(CLI::Range(1e-300, 0.999999))
+      ->capture_default_str();
+  cmd->add_option("--eta-bins", a->opt.eta_bins, "Bins of eta in [0, 1]")->check(bins)->capture_default_str();
   return [a, &g] { return run_analyze(*a, g); };
 }
 
