@@ -1,7 +1,7 @@
 // bench_analyze — wall time of network::analyze (graph, rattlers, triangles, statistics,
 // histograms; no solvers) on synthetic lattice-like packings: a jittered, polydisperse
 // triangular lattice with seeded random forces (exponential fn, |ft| <= mu fn, 3% at the
-// Coulomb limit) and a few disks left with one force-bearing contact (rattlers).
+// Coulomb limit, 2% of the contacts without force; z ~ 5.9, so no disk becomes a rattler).
 //
 //   build/bench/bench_analyze            # N = 14,200 and a 10^6-contact packing
 //   build/bench/bench_analyze 500 500    # cols rows of one more lattice
