@@ -1,14 +1,25 @@
 include(GNUInstallDirs)
 
+# What the subcommands share (turning reports into JSON, CSV and histogram groups), as a library
+# so that tests link the same code the command runs.
+add_library(jamkit_cli_support
+  analysis_output.cpp
+  fit_json.cpp
+)
+add_library(jamkit::cli_support ALIAS jamkit_cli_support)
+target_include_directories(jamkit_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(jamkit_cli_support PUBLIC jamkit::core jamkit::network
+  nlohmann_json::nlohmann_json fmt::fmt PRIVATE jamkit_warnings)
+
 add_executable(jamkit
   main.cpp
+  cmd_analyze.cpp
   cmd_info.cpp
   cmd_report.cpp
   cmd_stubs.cpp
-  fit_json.cpp
 )
-target_link_libraries(jamkit PRIVATE jamkit::core jamkit::engine jamkit::network jamkit::solvers
-  CLI11::CLI11 fmt::fmt jamkit_warnings)
+target_link_libraries(jamkit PRIVATE jamkit::cli_support jamkit::core jamkit::engine
+  jamkit::network jamkit::solvers CLI11::CLI11 fmt::fmt jamkit_warnings)
 install(TARGETS jamkit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The report's plotting script: installed to <prefix>/share/jamkit; the binary looks there first

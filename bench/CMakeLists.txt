@@ -3,3 +3,6 @@ add_executable(bench_fits bench_fits.cpp)
 target_link_libraries(bench_fits PRIVATE jamkit::network fmt::fmt jamkit_warnings)
 # The synthetic samplers are shared with the fit tests.
 target_include_directories(bench_fits PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+
+add_executable(bench_analyze bench_analyze.cpp)
+target_link_libraries(bench_analyze PRIVATE jamkit::network jamkit_warnings)

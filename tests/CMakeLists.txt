@@ -25,18 +25,20 @@ jamkit_add_tests(jamkit_core_tests
   SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp
   LIBS jamkit::core)
 
+# The analysis output code of apps/ (shared with `jamkit report`) is compiled in for its tests.
 jamkit_add_tests(jamkit_network_tests
   SOURCES network/test_rattlers.cpp
+    network/test_analysis.cpp
+    network/test_lammps.cpp
+    network/test_analyze_cli.cpp
     network/test_fits.cpp
     network/test_fits_json.cpp
-    ${CMAKE_SOURCE_DIR}/apps/fit_json.cpp
-  LIBS jamkit::network fmt::fmt)
-# apps/fit_json.cpp is compiled into the network tests (the jamkit executable is not a library).
-target_include_directories(jamkit_network_tests PRIVATE ${CMAKE_SOURCE_DIR}/apps)
+  LIBS jamkit::network jamkit::cli_support)
 
 jamkit_add_tests(jamkit_solvers_tests
   SOURCES solvers/test_least_squares.cpp
   LIBS jamkit::solvers)
+
 jamkit_add_tests(jamkit_report_tests
   SOURCES report/test_vtk.cpp report/test_report_cli.cpp
   LIBS jamkit::core)
