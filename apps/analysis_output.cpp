@@ -7,6 +7,7 @@
 
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/scene.hpp"
+#include "fit_json.hpp"
 
 namespace jamkit::apps {
 
@@ -138,8 +139,9 @@ ordered_json state_json(const network::AnalysisReport& r, const std::string& sou
     j["tol"] = num(info->tol);
     j["termination"] = info->termination;
   }
+  if (r.fitted) add_fit_json(j, r.fit_fn, r.fit_ft);
   j["seconds"] = {{"graph", num(r.graph_s)}, {"stats", num(r.stats_s)},
-                  {"histograms", num(r.hist_s)}, {"total", num(r.total_s)}};
+                  {"histograms", num(r.hist_s)}, {"fits", num(r.fit_s)}, {"total", num(r.total_s)}};
   return j;
 }
 
@@ -216,13 +218,14 @@ std::string summary_text(const network::AnalysisReport& r, const std::string& ti
   s += fmt::format("  weak/strong: {} / {} contacts, z {} / {}, R_f {} / {}, pearson(fn, eta) {} / {}\n",
                    r.n_weak, r.n_strong, fmt_num(r.z_weak, "{:.4f}"), fmt_num(r.z_strong, "{:.4f}"),
                    fmt_num(r.rf_weak), fmt_num(r.rf_strong), fmt_num(r.pearson_weak), fmt_num(r.pearson_strong));
+  if (r.fitted) s += "  " + fit_brief(r.fit_fn, r.fit_ft) + "\n";
   if (verbose) {
     s += fmt::format("  force sample (fn > 0, rattlers included) = {}, z_all = {}, cascade rounds = {}\n",
                      r.n_force_contacts, fmt_num(r.z_all, "{:.4f}"), r.rattler_cascade_rounds);
     s += fmt::format("  <eta> = {}, eta > 1 (Coulomb violations) = {}, max overlap mismatch = {}\n",
                      fmt_num(r.mean_eta), fmt_count(r.n_eta_above_one), fmt_num(r.max_overlap_mismatch, "{:.3g}"));
-    s += fmt::format("  seconds: graph {:.2e}, stats {:.2e}, histograms {:.2e}, total {:.2e}\n",
-                     r.graph_s, r.stats_s, r.hist_s, r.total_s);
+    s += fmt::format("  seconds: graph {:.2e}, stats {:.2e}, histograms {:.2e}, fits {:.2e}, total {:.2e}\n",
+                     r.graph_s, r.stats_s, r.hist_s, r.fit_s, r.total_s);
   }
   if (r.n_eta_above_one > 0)
     s += fmt::format("  warning: {} contacts exceed the Coulomb limit (eta > 1): is mu = {} right?\n",

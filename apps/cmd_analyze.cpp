@@ -188,6 +188,15 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
       ->check(CLI::Range(1e-300, 0.999999))
       ->capture_default_str();
   cmd->add_option("--eta-bins", a->opt.eta_bins, "Bins of eta in [0, 1]")->check(bins)->capture_default_str();
+  cmd->add_flag("!--no-fits", a->opt.fits, "Skip the fits of P(f~n) and P(f~t)");
+  cmd->add_option("--fit-bins", a->opt.fit.bins, "Histogram bins of the fits (0: automatic, n^(1/3))")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  cmd->add_option("--bootstrap", a->opt.fit.bootstrap_resamples,
+                  "Bootstrap resamples over contacts for the fit errors (0: none)")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--fit-seed", a->opt.fit.seed, "Seed of the bootstrap")->capture_default_str();
   return [a, &g] { return run_analyze(*a, g); };
 }
 

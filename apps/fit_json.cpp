@@ -8,7 +8,7 @@ namespace jamkit::apps {
 
 namespace {
 
-using nlohmann::json;
+using json = nlohmann::ordered_json;
 
 json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 json count(long v) { return v >= 0 ? json(v) : json(nullptr); }
@@ -47,7 +47,7 @@ json bootstrap_json(const network::Bootstrap& b, bool fn) {
 
 }  // namespace
 
-void add_fit_json(nlohmann::json& state, const network::FnFitReport& fn, const network::FtFitReport& ft) {
+void add_fit_json(nlohmann::ordered_json& state, const network::FnFitReport& fn, const network::FtFitReport& ft) {
   json free = fn_fit_json(fn.free, false);
   free["preferred"] = fn.preferred;
   free["bins"] = count(fn.bins_used);

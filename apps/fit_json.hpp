@@ -20,7 +20,7 @@
 
 namespace jamkit::apps {
 
-void add_fit_json(nlohmann::json& state, const network::FnFitReport& fn, const network::FtFitReport& ft);
+void add_fit_json(nlohmann::ordered_json& state, const network::FnFitReport& fn, const network::FtFitReport& ft);
 
 // Scalar columns for the --all table / CSV, flattened as in docs/analysis-output.md
 // ("fit_fn.delta", "fit_fn.errors.delta", ..., "fit_ft.b"); NaN where undefined.

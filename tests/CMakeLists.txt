@@ -25,7 +25,6 @@ jamkit_add_tests(jamkit_core_tests
   SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp
   LIBS jamkit::core)
 
-# The analysis output code of apps/ (shared with `jamkit report`) is compiled in for its tests.
 jamkit_add_tests(jamkit_network_tests
   SOURCES network/test_rattlers.cpp
     network/test_analysis.cpp

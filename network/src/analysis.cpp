@@ -47,6 +47,7 @@ void AnalysisOptions::validate() const {
     require(v >= 1 && v <= 1000000, name, std::to_string(v), "must be in [1, 1000000]");
   require(log_min > 0.0 && log_min < 1.0, "log_min", core::format_value(log_min),
           "must be in (0, 1): the lowest logarithmic edge of a force normalised by its mean");
+  if (fits) fit.validate();
 }
 
 std::vector<double> Histogram::centers() const {
@@ -329,12 +330,13 @@ AnalysisReport analyze(const core::Packing& p, const AnalysisOptions& opt) {
 
   // ---- histograms ----
   const auto t_hist = Clock::now();
+  std::vector<double> ftn;  // f~t, filled when <|ft|> > 0
   if (ns > 0) {
     const double fmax = *std::max_element(fnn.begin(), fnn.end());  // >= 1: the mean is 1
     r.hist_fn_lin = make_histogram(fnn, 0.0, fmax, opt.lin_bins, false);
     r.hist_fn_log = make_histogram(fnn, opt.log_min, fmax, opt.log_bins, true);
     if (r.mean_ft > 0.0) {
-      std::vector<double> ftn(ns);
+      ftn.resize(ns);
       for (std::size_t q = 0; q < ns; ++q) ftn[q] = ft[q] / r.mean_ft;
       const double tmax = *std::max_element(ftn.begin(), ftn.end());
       r.hist_ft_lin = make_histogram(ftn, 0.0, tmax, opt.lin_bins, false);
@@ -359,6 +361,15 @@ AnalysisReport analyze(const core::Packing& p, const AnalysisOptions& opt) {
     }
   }
   r.hist_s = seconds_since(t_hist);
+
+  // ---- fits of P(f~n) and P(f~t) ----
+  if (opt.fits) {
+    const auto t_fit = Clock::now();
+    r.fit_fn = fit_normal_forces(fnn, opt.fit);
+    r.fit_ft = fit_tangential_forces(ftn, opt.fit);
+    r.fitted = true;
+    r.fit_s = seconds_since(t_fit);
+  }
   r.total_s = seconds_since(t_start);
   return r;
 }

@@ -121,7 +121,7 @@ struct FitData {
   std::size_t nonempty = 0;
 };
 
-FitData fit_data(const Histogram& h, const FitOptions& o) {
+FitData fit_data(const FitHistogram& h, const FitOptions& o) {
   FitData d;
   const double n = static_cast<double>(h.n_samples);
   for (std::size_t i = 0; i + 1 < h.edges.size(); ++i) {
@@ -254,7 +254,7 @@ bool better(const Solve& a, const Solve& b) {  // converged first, then lower ch
 
 // Starting values from the sample (docs/fits.md): b at the histogram mode, w from the standard
 // deviation as for a generalized normal of exponent delta, N from the quadrature of the form.
-std::array<double, 5> moment_start(const Histogram& h, double sigma, double nu, double delta) {
+std::array<double, 5> moment_start(const FitHistogram& h, double sigma, double nu, double delta) {
   std::size_t best = 0;
   double best_d = -1.0;
   for (std::size_t i = 0; i < h.density.size(); ++i) {
@@ -405,8 +405,8 @@ FtShape ft_constraints(double b) {
 
 double ft_density(double b, double f) { return f < 0.0 ? 0.0 : std::exp(ft_log_density(b, f)); }
 
-Histogram density_histogram(std::span<const double> samples, int bins, double upper) {
-  Histogram h;
+FitHistogram density_histogram(std::span<const double> samples, int bins, double upper) {
+  FitHistogram h;
   h.n_samples = samples.size();
   h.edges.resize(static_cast<std::size_t>(bins) + 1);
   for (int i = 0; i <= bins; ++i) h.edges[static_cast<std::size_t>(i)] = upper * i / bins;
@@ -506,7 +506,7 @@ FnFitReport fit_normal_forces(std::span<const double> fn_normalized, const FitOp
     std::vector<std::array<double, 5>> values;
     for (int r = 0; r < options.bootstrap_resamples; ++r) {
       const auto res = resample(fn_normalized, rng);
-      const Histogram h = density_histogram(res, bins, upper);
+      const FitHistogram h = density_histogram(res, bins, upper);
       const FitData d = fit_data(h, options);
       if (d.lo.size() < 6) continue;
       const Solve s = solve_fn(d, std::nullopt, free.value, options.max_iterations);

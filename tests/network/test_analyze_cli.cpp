@@ -65,6 +65,15 @@ TEST_CASE("analyze a run file: one state and all states", "[cli]") {
   CHECK(s0["tol"] == 1e-8);
   CHECK(s0["z"].is_number());
   CHECK(s0["n_mobilized"].is_number_integer());
+  // The fits of docs/analysis-output.md are part of every state's object.
+  for (const char* k : {"fit_fn", "fit_fn_exp", "fit_fn_gauss", "fit_ft"}) {
+    INFO(k);
+    CHECK(s0.contains(k));
+  }
+  for (const char* k : {"nu", "b", "w", "delta", "N", "errors", "chi2_red", "norm_error", "mean_error"})
+    CHECK(s0["fit_fn"].contains(k));
+  CHECK(s0["fit_fn_exp"]["delta"] == 1.0);
+  CHECK(s0["fit_fn_gauss"]["delta"] == 2.0);
   // Histograms went into the run file.
   const auto h = core::read_named_arrays(run, "/analysis/states/0/hist_fn_lin");
   CHECK(h.columns.at("counts").size() == 50);
@@ -92,11 +101,15 @@ TEST_CASE("analyze a run file: one state and all states", "[cli]") {
   CHECK(s2["n_contacts"] == 0);
   CHECK(s2["z"].is_null());
   CHECK(s2["mean_fn"].is_null());
+  CHECK(s2["fit_ft"].is_null());  // nothing to fit without contacts
+  CHECK(s1["fit_fn"]["delta"].is_null());  // identical forces: no distribution to fit
   CHECK(test::read_text(dir.file("all.json")).find("NaN") == std::string::npos);
   // CSV: a header with the contract's columns and one row per state, NaN for undefined.
   const std::string csv = test::read_text(dir.file("all.csv"));
   const std::string header = csv.substr(0, csv.find('\n'));
   for (const char* k : kContractKeys) CHECK_THAT(header, Catch::Contains(k));
+  CHECK_THAT(header, Catch::Contains("fit_fn.delta"));
+  CHECK_THAT(header, Catch::Contains("fit_ft.b"));
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 4);
   CHECK_THAT(csv, Catch::Contains(",NaN,"));
   CHECK(core::read_named_arrays(dir.file("hist.h5"), "/analysis/states/1/hist_fn_lin").columns.count("density"));

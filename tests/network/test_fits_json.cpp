@@ -9,7 +9,7 @@
 #include "network/fits_synthetic.hpp"
 
 using namespace jamkit;
-using nlohmann::json;
+using json = nlohmann::ordered_json;
 
 namespace {
 

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "jamkit/core/packing.hpp"
+#include "jamkit/network/fits.hpp"
 #include "jamkit/network/rattlers.hpp"
 
 namespace jamkit::network {
@@ -42,6 +43,10 @@ struct AnalysisOptions {
   int eta_bins = 50;
   // Keep the per-contact (f~n, eta) scatter data (one double pair per contact).
   bool scatter = true;
+  // Fit P(f~n) and P(f~t) (docs/fits.md). Costs ~0.02 s per state plus the bootstrap
+  // (fit.bootstrap_resamples, ~0.5 ms per resample at 28,000 contacts).
+  bool fits = true;
+  FitOptions fit;
 
   // Throws core::InputError (file "analysis options", the field, its value, the rule).
   void validate() const;
@@ -108,8 +113,15 @@ struct AnalysisReport {
   Histogram hist_eta_lin, hist_eta_weak, hist_eta_strong;
   std::vector<double> scatter_fn_normalized, scatter_eta;  // one entry per force-sample contact
 
+  // Fits of P(f~n) and P(f~t) (when AnalysisOptions::fits); fit_ft.applicable is false
+  // without tangential forces.
+  bool fitted = false;
+  FnFitReport fit_fn;
+  FtFitReport fit_ft;
+
   // Seconds per phase.
-  double graph_s = core::kNaN, stats_s = core::kNaN, hist_s = core::kNaN, total_s = core::kNaN;
+  double graph_s = core::kNaN, stats_s = core::kNaN, hist_s = core::kNaN, fit_s = core::kNaN,
+         total_s = core::kNaN;
 };
 
 // Throws core::InputError when mu is unknown (neither options nor packing give it) or invalid.

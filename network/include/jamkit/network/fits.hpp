@@ -80,15 +80,15 @@ double ft_density(double b, double f);
 inline constexpr double kFtBMin = -6.0;
 inline constexpr double kFtBMax = 10.0;
 
-struct Histogram {
+struct FitHistogram {
   std::vector<double> edges;    // bins + 1
   std::vector<double> counts;   // per bin
   std::vector<double> density;  // counts / (n_samples * width)
   std::vector<double> sigma;    // sqrt(counts) / (n_samples * width): Poisson
   std::size_t n_samples = 0;
 };
-// Histogram of samples on [0, upper] with `bins` equal bins (samples > upper are not counted).
-Histogram density_histogram(std::span<const double> samples, int bins, double upper);
+// FitHistogram of samples on [0, upper] with `bins` equal bins (samples > upper are not counted).
+FitHistogram density_histogram(std::span<const double> samples, int bins, double upper);
 
 // One weighted least-squares fit of P(f~n) (free delta or delta fixed).
 struct FnFit {
@@ -125,7 +125,7 @@ struct FnFitReport {
   FnFit exponential;        // delta = 1
   FnFit gaussian;           // delta = 2
   std::string preferred = "none";  // lowest AIC among the converged: "free", "exponential", "gaussian"
-  Histogram histogram;      // what was fitted
+  FitHistogram histogram;      // what was fitted
   int bins_used = -1;
   Bootstrap bootstrap;
   double fit_seconds = -1.0;  // the three fits incl. multi-start
@@ -145,7 +145,7 @@ struct FtFitReport {
   bool converged = false;
   std::string termination = "not_run";
   int iterations = -1;
-  Histogram histogram;
+  FitHistogram histogram;
   int bins_used = -1;
   Bootstrap bootstrap;
   double fit_seconds = -1.0;
