@@ -1,6 +1,7 @@
 #include "analysis_output.hpp"
 
 #include <cmath>
+#include <fstream>
 #include <functional>
 
 #include <fmt/format.h>
@@ -250,6 +251,43 @@ std::string table_text(const std::vector<ordered_json>& states) {
                      cell(j, "n_contacts", "{}"), cell(j, "fn_sigma", "{:.4f}"), cell(j, "ft_sigma", "{:.4f}"),
                      cell(j, "rf_weak", "{:.4f}"), cell(j, "rf_strong", "{:.4f}"));
   return s;
+}
+
+RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_t>& states,
+                        const network::AnalysisOptions& opt, double mu_override, bool histograms,
+                        core::Verbosity verbosity,
+                        const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state) {
+  RunAnalysis out;
+  const std::string scene_text = run.scene_text();
+  core::Progress bar("analyze", states.size(), states.size() > 1 ? verbosity : core::Verbosity::quiet);
+  for (std::size_t q = 0; q < states.size(); ++q) {
+    const std::size_t k = states[q];
+    const core::StoredState s = run.read_state(k);
+    network::AnalysisOptions o = opt;
+    o.friction = resolve_friction(mu_override, s.packing, scene_text,
+                                  fmt::format("{}:/states/{}", run.path(), k));
+    const auto r = network::analyze(s.packing, o);
+    out.states.push_back(state_json(r, run.path(), static_cast<std::int64_t>(k), &s.info));
+    if (histograms) out.groups.merge(histogram_groups(r, histogram_base(static_cast<std::int64_t>(k))));
+    if (on_state) on_state(k, r);
+    bar.update(q + 1, fmt::format("state {}", k));
+  }
+  bar.finish(fmt::format("{} states", states.size()));
+  return out;
+}
+
+ordered_json run_json(const std::string& source, const std::vector<ordered_json>& states) {
+  ordered_json out;
+  out["source"] = source;
+  out["states"] = states;
+  return out;
+}
+
+void write_text_file(const std::string& path, const std::string& text, const char* flag) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw core::InputError(path, 0, flag, path, "cannot open for writing");
+  out << text;
+  if (!out.flush()) throw core::InputError(path, 0, flag, path, "write failed");
 }
 
 }  // namespace jamkit::apps

@@ -9,12 +9,14 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "jamkit/core/progress.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/network/analysis.hpp"
 
@@ -47,6 +49,25 @@ std::string histogram_base(std::int64_t state);
 // eta when frictionless, everything without contacts) are left out.
 std::map<std::string, core::NamedArrays> histogram_groups(const network::AnalysisReport& r,
                                                           const std::string& base);
+
+// Analyses `states` of a run file, as `jamkit analyze` and `jamkit report` both do: for each
+// state, mu by resolve_friction(mu_override, ...), network::analyze (fits included when
+// opt.fits), its JSON object (state_json) and, with `histograms`, its histogram groups.
+// `on_state` (optional) sees each report as it is made (for terminal summaries).
+struct RunAnalysis {
+  std::vector<nlohmann::ordered_json> states;
+  std::map<std::string, core::NamedArrays> groups;
+};
+RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_t>& states,
+                        const network::AnalysisOptions& opt, double mu_override, bool histograms,
+                        core::Verbosity verbosity,
+                        const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state = {});
+
+// The --all JSON document: {"source": source, "states": [...]}.
+nlohmann::ordered_json run_json(const std::string& source, const std::vector<nlohmann::ordered_json>& states);
+
+// Writes a text file; a failure is an InputError naming `flag` and the path.
+void write_text_file(const std::string& path, const std::string& text, const char* flag);
 
 // Terminal output: a few lines for one state; `verbose` adds every number and the timings.
 std::string summary_text(const network::AnalysisReport& r, const std::string& title, bool verbose);

@@ -35,13 +35,6 @@ struct AnalyzeArgs {
   network::AnalysisOptions opt;
 };
 
-void write_file(const std::string& path, const std::string& text, const char* flag) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw core::InputError(path, 0, flag, path, "cannot open for writing");
-  out << text;
-  if (!out.flush()) throw core::InputError(path, 0, flag, path, "write failed");
-}
-
 // An existing --hist target must be HDF5 (its signature at offset 0 or at a user-block
 // boundary 512, 1024, ...), so that a typo does not end as an internal HDF5 error.
 void check_hist_target(const std::string& path) {
@@ -111,35 +104,21 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
       const std::size_t k = a.state >= 0 ? static_cast<std::size_t>(a.state) : reader.n_states() - 1;
       states.push_back(k);  // read_state names the valid range when k is out of it
     }
-    const std::string scene_text = reader.scene_text();
-    core::Progress bar("analyze", states.size(), states.size() > 1 ? g.verbosity() : core::Verbosity::quiet);
-    std::vector<network::AnalysisReport> reports;
-    for (std::size_t q = 0; q < states.size(); ++q) {
-      const std::size_t k = states[q];
-      const core::StoredState s = reader.read_state(k);
-      network::AnalysisOptions opt = a.opt;
-      opt.friction = resolve_friction(a.mu, s.packing, scene_text, fmt::format("{}:/states/{}", a.run, k));
-      auto r = network::analyze(s.packing, opt);
-      objects.push_back(state_json(r, source, static_cast<std::int64_t>(k), &s.info));
-      if (!a.no_hist) groups.merge(histogram_groups(r, histogram_base(static_cast<std::int64_t>(k))));
-      if (!quiet && !a.all) fmt::print("{}", summary_text(r, fmt::format("{} state {}", a.run, k), verbose));
-      bar.update(q + 1, fmt::format("state {}", k));
-    }
-    bar.finish(fmt::format("{} states", states.size()));
+    auto res = analyze_run(reader, states, a.opt, a.mu, !a.no_hist, g.verbosity(),
+                           [&](std::size_t k, const network::AnalysisReport& r) {
+                             if (!quiet && !a.all)
+                               fmt::print("{}", summary_text(r, fmt::format("{} state {}", a.run, k), verbose));
+                           });
+    objects = std::move(res.states);
+    groups = std::move(res.groups);
     if (!quiet && a.all) fmt::print("{}", table_text(objects));
   }
 
   if (!a.json.empty()) {
-    nlohmann::ordered_json out;
-    if (a.all) {
-      out["source"] = source;
-      out["states"] = objects;
-    } else {
-      out = objects.front();
-    }
-    write_file(a.json, out.dump(2) + "\n", "--json");
+    const nlohmann::ordered_json out = a.all ? run_json(source, objects) : objects.front();
+    write_text_file(a.json, out.dump(2) + "\n", "--json");
   }
-  if (!a.csv.empty()) write_file(a.csv, csv_table(objects), "--csv");
+  if (!a.csv.empty()) write_text_file(a.csv, csv_table(objects), "--csv");
   if (!groups.empty()) {
     const std::string target = a.hist.empty() ? a.run : a.hist;
     try {

@@ -21,6 +21,7 @@
 
 #include <fmt/format.h>
 
+#include "analysis_output.hpp"
 #include "commands.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/progress.hpp"
@@ -58,14 +59,18 @@ struct AnalysisFiles {
   std::string hist;  // DIR/analysis.h5 (histograms under /analysis/states/<k>/)
 };
 
-// LEAD: WIRE THE ANALYSIS HERE. This is the one place where `jamkit report` runs the analysis
-// in-process: call network::analyze on every state of `run` and write files.json (the
-// `{"source", "states": [...]}` form of docs/analysis-output.md), files.csv and the histograms
-// into files.hist, then return true. The network module is not in this branch yet, so it
-// returns false and the report asks for precomputed files (--analysis, --hist).
-bool run_analysis_for_report(const core::RunReader& /*run*/, const AnalysisFiles& /*files*/,
-                             const GlobalOptions& /*g*/) {
-  return false;
+// Runs the analysis in-process on every state of `run` (the same code as `jamkit analyze
+// --all`, fits included) and writes files.json, files.csv and the histograms into files.hist.
+void run_analysis_for_report(const core::RunReader& run, const AnalysisFiles& files,
+                             const GlobalOptions& g) {
+  std::vector<std::size_t> states(run.n_states());
+  for (std::size_t k = 0; k < states.size(); ++k) states[k] = k;
+  const RunAnalysis res = analyze_run(run, states, network::AnalysisOptions{}, core::kNaN, true, g.verbosity());
+  write_text_file(files.json, run_json(run.path(), res.states).dump(2) + "\n", "-o");
+  write_text_file(files.csv, csv_table(res.states), "-o");
+  std::error_code ec;
+  fs::remove(files.hist, ec);  // a fresh file: no histograms of an older analysis stay behind
+  if (!res.groups.empty()) core::write_named_arrays(files.hist, res.groups);
 }
 
 // Copies src to dst unless they are the same file.
@@ -158,12 +163,7 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
                  rep.seconds);
   }
 
-  if (o.analysis.empty() && !run_analysis_for_report(run, files, g)) {
-    fmt::print(stderr,
-               "jamkit report: the in-process analysis is not available in this build: pass "
-               "--analysis FILE.json --hist FILE.h5 (from jamkit analyze)\n");
-    return static_cast<int>(core::ExitCode::internal_error);
-  }
+  if (o.analysis.empty()) run_analysis_for_report(run, files, g);
   if (o.no_figures) return 0;
 
   const char* py_env = std::getenv("JAMKIT_PYTHON");

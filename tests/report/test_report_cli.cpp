@@ -146,3 +146,30 @@ TEST_CASE("installed jamkit finds the installed plotting script", "[cli]") {
   CHECK_THAT(r.output, Catch::Contains(prefix + "/share/jamkit/jamkit_report.py"));
   CHECK(std::filesystem::exists(dir.file("rep/report.md")));
 }
+
+TEST_CASE("report runs the analysis in-process when no analysis is given", "[cli]") {
+  test::TempDir dir;
+  const std::string fx = make_fixture(dir, "full");
+  const std::string rep = dir.file("report");
+  const auto r = test::run_jamkit("report " + fx + "/run.h5 -o " + rep);
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  // The analysis it wrote agrees with the fixture's independent numpy analysis (z, moments, R_f).
+  const auto a = test::run_command(kPython + " -c \"import json,math,sys; "
+      "A=json.load(open('" + rep + "/analysis.json'))['states']; "
+      "B=json.load(open('" + fx + "/analysis.json'))['states']; "
+      "assert len(A)==len(B); "
+      "bad=[(k,s['state']) for s,t in zip(A,B) for k in ('z','z_iso','fn_sigma','rf_weak','triangles') "
+      "if (s[k] is None)!=(t[k] is None) or (s[k] is not None and abs(s[k]-t[k])>1e-9*max(1,abs(t[k])))]; "
+      "assert not bad, bad; "
+      "assert all('fit_fn' in s for s in A)\"");
+  INFO(a.output);
+  CHECK(a.exit_code == 0);
+  // The figures were drawn from that analysis: check them against it.
+  const std::string view = dir.file("view");
+  std::filesystem::create_directories(view);
+  std::filesystem::create_symlink(rep + "/analysis.json", view + "/analysis.json");
+  std::filesystem::create_symlink(rep + "/analysis.h5", view + "/analysis.h5");
+  std::filesystem::create_symlink(fx + "/run.h5", view + "/run.h5");
+  check_report(rep, view, "full");
+}
