@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   CLI::App app{"jamkit: jammed packings of soft frictional disks and their contact-force networks"};
   app.set_version_flag("--version", fmt::format("jamkit {} ({})", kVersion, kGitHash));
   app.require_subcommand(1);
+  app.fallthrough();  // global flags (--quiet, --verbose) also after the subcommand
   apps::GlobalOptions g;
   app.add_flag("-q,--quiet", g.quiet, "Print only errors and the final result");
   app.add_flag("-v,--verbose", g.verbose, "Print full report tables and library output");
