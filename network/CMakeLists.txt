@@ -1,5 +1,7 @@
 add_library(jamkit_network
   src/rattlers.cpp
+  src/rigidity.cpp
+  src/indeterminacy.cpp
 )
 add_library(jamkit::network ALIAS jamkit_network)
 target_include_directories(jamkit_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

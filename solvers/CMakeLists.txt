@@ -1,4 +1,13 @@
-# jamkit::solvers — no sources yet; see ARCHITECTURE.md for what it will hold.
-add_library(jamkit_solvers INTERFACE)
+# jamkit::solvers — pure numerics behind small interfaces; one backend .cpp per library.
+add_library(jamkit_solvers
+  src/sparse_matrix.cpp
+  src/rank.cpp
+  src/qr_spqr.cpp
+  src/qr_dense.cpp
+  src/optimize_ipopt.cpp
+)
 add_library(jamkit::solvers ALIAS jamkit_solvers)
-target_include_directories(jamkit_solvers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(jamkit_solvers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(jamkit_solvers
+  PUBLIC jamkit::core
+  PRIVATE jamkit_suitesparse PkgConfig::IPOPT Eigen3::Eigen jamkit_warnings)

@@ -1,0 +1,86 @@
+// jamkit::network indeterminacy — the extent of force indeterminacy: for sampled contacts k, the
+// smallest and largest fn_k over all admissible force states (docs/rigidity.md, "LP"):
+//
+//   A f = 0 (balance),  fn >= 0,  -mu fn <= ft <= mu fn (Coulomb, linear),
+//   sigma(f) = sigma(observed)  (xx, yy and the symmetric xy: 3 equalities)
+//
+// Without the stress constraint the admissible set is a cone (the force scale of a periodic
+// packing is free) and max fn_k would be unbounded. Each bound is an LP solved with Ipopt.
+//
+//   network::IndeterminacyOptions opt;  opt.contacts = 100;  opt.seed = 7;
+//   network::IndeterminacyReport r = network::analyze_indeterminacy(packing, opt);
+//   // r.ranges[q].relative_min / relative_max, r.mean_relative_width_weak, r.observed_feasible
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "jamkit/core/packing.hpp"
+#include "jamkit/solvers/optimize.hpp"
+
+namespace jamkit::network {
+
+struct IndeterminacyOptions {
+  std::int64_t contacts = 100;  // contacts sampled (-1: all); each costs two LPs
+  std::uint64_t seed = 1;       // sample of contacts (splitmix64, reproducible everywhere)
+  double friction = core::kNaN; // mu override; NaN: the packing's own (must be known)
+  int rattler_min_contacts = -1;  // -1: SPEC.md default for mu
+  // Relative distance ||f - f*|| / ||f|| below which the observed state counts as feasible
+  // (f* its nearest admissible state); a relaxed state at tol 1e-8 sits near 1e-8.
+  double feasibility_tol = 1e-6;
+  bool distance = true;         // solve the QP for the distance of the observed state (one solve)
+  // Ipopt: tol is the accuracy of each bound (units of <fn>): 1e-6 is plenty for widths.
+  solvers::OptimizeOptions optimizer{.tol = 1e-7, .constraint_tol = 1e-8};
+  void validate() const;        // throws core::InputError naming the field
+};
+
+struct ContactRange {
+  std::int64_t contact = -1;    // index into packing.contacts
+  std::int64_t i = -1, j = -1;
+  double fn_observed = core::kNaN;
+  double fn_min = core::kNaN, fn_max = core::kNaN;  // [kn rbar]
+  double relative_min = core::kNaN, relative_max = core::kNaN;  // / fn_observed
+  double relative_width = core::kNaN;                           // (max - min) / fn_observed
+  bool weak = false;            // fn_observed <= <fn>
+  std::string status_min, status_max;  // OptimizeStatus names
+  std::int64_t iterations_min = -1, iterations_max = -1;
+  double seconds = core::kNaN;  // both LPs
+};
+
+struct IndeterminacyReport {
+  std::int64_t n_particles = -1, n_nonrattlers = -1, n_contacts = -1;
+  std::int64_t n_variables = -1, n_equalities = -1, n_inequalities = -1;
+  double friction = core::kNaN, mean_fn = core::kNaN;
+  std::string rattler_rule;
+  // Observed stress sigma_ab = (1/V) sum_c f_c,a d_c,b (f_c the force on j, d_c = x_j - x_i).
+  double stress_xx = core::kNaN, stress_yy = core::kNaN, stress_xy = core::kNaN, stress_yx = core::kNaN;
+  // The observed state: balance residual ||A f|| / ||f||, worst Coulomb excess max(|ft| - mu fn)
+  // / <fn>, distance to the admissible set ||f - f*|| / ||f|| and whether it is within tolerance.
+  double observed_residual = core::kNaN;
+  double observed_coulomb_excess = core::kNaN;
+  double observed_distance = core::kNaN;
+  std::string distance_status;  // OptimizeStatus of the QP ("infeasible": the set is empty)
+  bool observed_feasible = false;
+  bool admissible_set_empty = false;
+  // Sample and its results.
+  std::uint64_t seed = 0;
+  std::int64_t n_requested = -1, n_sampled = -1, n_failed = -1;
+  std::vector<ContactRange> ranges;  // in canonical contact order
+  std::int64_t n_weak = -1, n_strong = -1;
+  double mean_relative_width_weak = core::kNaN, mean_relative_width_strong = core::kNaN;
+  double mean_relative_width = core::kNaN;
+  // What accuracy cost.
+  double optimizer_tol = core::kNaN;
+  bool warm_start = false;
+  double build_s = core::kNaN, distance_s = core::kNaN, ranges_s = core::kNaN;
+  double mean_range_s = core::kNaN, total_s = core::kNaN;
+  std::int64_t total_iterations = -1;
+};
+
+// progress(done, total) is called after each sampled contact.
+IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const IndeterminacyOptions& opt,
+                                          const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+}  // namespace jamkit::network
