@@ -26,5 +26,9 @@ jamkit_add_tests(jamkit_core_tests
   LIBS jamkit::core)
 
 jamkit_add_tests(jamkit_network_tests
-  SOURCES network/test_rattlers.cpp
+  SOURCES network/test_rattlers.cpp network/test_rigidity.cpp network/test_indeterminacy.cpp
   LIBS jamkit::network)
+
+jamkit_add_tests(jamkit_solvers_tests
+  SOURCES solvers/test_rank.cpp solvers/test_optimize.cpp
+  LIBS jamkit::solvers)

@@ -3,8 +3,8 @@
 // Unknowns x = f / <fn> (the equilibrium matrix's columns: fn, ft per contact; fn only when
 // mu = 0), so that Ipopt's absolute tolerances mean the same at <xi_n> = 1e-6 and 1e-2.
 // Constraints (docs/rigidity.md):
-//   balance      A x = 0, without the Fx and Fy rows of one disk: the columns of A sum to zero
-//                over all Fx rows and over all Fy rows, so those two rows are implied;
+//   balance      A x = 0 (of [A; stress] only a maximal independent set of rows is kept: A's
+//                columns sum to zero over the Fx and over the Fy rows, so 2 rows always go);
 //   stress       (1/Nc) sum_c |d_c| n_a (fn n_b - ft t_b) = same for the observed state, for
 //                (a, b) = (x, x), (y, y) and the symmetric part of (x, y). The antisymmetric
 //                part is sum_c |d_c| ft / V = -sum_c xi_c ft / V once torque balance holds
@@ -100,25 +100,20 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
   std::vector<double> x_obs(nv);
   for (std::size_t c = 0; c < nv; ++c) x_obs[c] = m.forces[c] / scale;
 
-  // --- the constraint matrix G -------------------------------------------------------------
-  solvers::Program prog;
-  prog.n_variables = nv;
-  const std::int64_t balance_rows = m.a.rows() - 2;
+  // --- equality rows: balance (all of A) and stress, then only an independent subset -------
+  // Ipopt refuses more equalities than unknowns and struggles with dependent ones; A always has
+  // two dependent rows (translations) and more in degenerate packings (rings, chains). A
+  // maximal independent subset is read off SPQR's factorization; the dropped rows are checked
+  // after each solve, so an inconsistent target (an unattainable stress) still shows up.
   const std::int64_t n_active = r.n_contacts;
-  const std::int64_t coulomb_rows = frictional ? 2 * n_active : 0;
-  const std::int64_t rows = balance_rows + 3 + coulomb_rows;
-  prog.constraints = solvers::SparseMatrix(rows, static_cast<std::int64_t>(nv));
-  prog.constraints.reserve(m.a.triplets().size() + 6 * nv);
-  const std::int64_t last_block_row = m.a.rows() - m.rows_per_particle;  // Fx of the last disk
-  for (const auto& t : m.a.triplets()) {
-    if (t.row == last_block_row || t.row == last_block_row + 1) continue;
-    const std::int64_t row = t.row < last_block_row ? t.row : t.row - 2;
-    prog.constraints.add(row, t.col, t.value);
-  }
-  // Stress rows, and the observed stress (in physical units for the report).
+  const std::int64_t eq_rows = m.a.rows() + 3;
+  solvers::SparseMatrix eq(eq_rows, static_cast<std::int64_t>(nv));
+  eq.reserve(m.a.triplets().size() + 3 * nv);
+  for (const auto& t : m.a.triplets()) eq.add(t.row, t.col, t.value);
+  std::vector<double> eq_target(static_cast<std::size_t>(eq_rows), 0.0);
   double sxx = 0.0, syy = 0.0, sxy = 0.0, syx = 0.0;
   const double inv_nc = 1.0 / static_cast<double>(n_active);
-  std::int64_t coulomb = 0;
+  const std::int64_t srow = m.a.rows();
   for (std::size_t col = 0; col < nv; ++col) {
     const auto& ct = p.contacts[static_cast<std::size_t>(m.column_contact[col])];
     const core::Vec2 d = p.box.minimum_image(p.x[static_cast<std::size_t>(ct.j)] - p.x[static_cast<std::size_t>(ct.i)],
@@ -127,42 +122,70 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
     // Force on j per unit of this unknown: +n for fn, -t for ft; stress weight |d| n_b.
     const double ux = m.column_kind[col] == 'n' ? nx : -tx, uy = m.column_kind[col] == 'n' ? ny : -ty;
     const double cxx = len * ux * nx, cyy = len * uy * ny, cxy = 0.5 * len * (ux * ny + uy * nx);
-    prog.constraints.add(balance_rows + 0, static_cast<std::int64_t>(col), cxx * inv_nc);
-    prog.constraints.add(balance_rows + 1, static_cast<std::int64_t>(col), cyy * inv_nc);
-    prog.constraints.add(balance_rows + 2, static_cast<std::int64_t>(col), cxy * inv_nc);
+    const auto c = static_cast<std::int64_t>(col);
+    if (cxx != 0.0) eq.add(srow + 0, c, cxx * inv_nc);
+    if (cyy != 0.0) eq.add(srow + 1, c, cyy * inv_nc);
+    if (cxy != 0.0) eq.add(srow + 2, c, cxy * inv_nc);
     sxx += cxx * m.forces[col], syy += cyy * m.forces[col];
     sxy += len * ux * ny * m.forces[col], syx += len * uy * nx * m.forces[col];
-    if (frictional && m.column_kind[col] == 'n') {
-      // Columns come in (fn, ft) pairs: col is fn, col + 1 is ft.
-      const auto cf = static_cast<std::int64_t>(col);
-      prog.constraints.add(balance_rows + 3 + coulomb, cf + 1, 1.0);
-      prog.constraints.add(balance_rows + 3 + coulomb, cf, -mu);
-      prog.constraints.add(balance_rows + 4 + coulomb, cf + 1, -1.0);
-      prog.constraints.add(balance_rows + 4 + coulomb, cf, -mu);
-      coulomb += 2;
-    }
   }
   const double area = p.box.area();
   r.stress_xx = sxx / area, r.stress_yy = syy / area, r.stress_xy = sxy / area, r.stress_yx = syx / area;
+  eq_target[static_cast<std::size_t>(srow + 0)] = sxx * inv_nc / scale;
+  eq_target[static_cast<std::size_t>(srow + 1)] = syy * inv_nc / scale;
+  eq_target[static_cast<std::size_t>(srow + 2)] = 0.5 * (sxy + syx) * inv_nc / scale;
+  solvers::RankOptions ro;
+  ro.independent_rows = true;
+  const solvers::RankReport eq_rank = solvers::compute_rank(eq, ro);
+  const std::vector<std::int64_t>& keep = eq_rank.independent_rows;
+  std::vector<std::int64_t> new_row(static_cast<std::size_t>(eq_rows), -1);
+  for (std::size_t k = 0; k < keep.size(); ++k) new_row[static_cast<std::size_t>(keep[k])] = static_cast<std::int64_t>(k);
+
+  // --- the constraint matrix G: kept equalities, then Coulomb ---------------------------------
+  solvers::Program prog;
+  prog.n_variables = nv;
+  const auto n_keep = static_cast<std::int64_t>(keep.size());
+  const std::int64_t coulomb_rows = frictional ? 2 * n_active : 0;
+  const std::int64_t rows = n_keep + coulomb_rows;
+  prog.constraints = solvers::SparseMatrix(rows, static_cast<std::int64_t>(nv));
+  prog.constraints.reserve(eq.triplets().size() + 4 * nv);
+  for (const auto& t : eq.triplets())
+    if (new_row[static_cast<std::size_t>(t.row)] >= 0) prog.constraints.add(new_row[static_cast<std::size_t>(t.row)], t.col, t.value);
   prog.constraint_lower.assign(static_cast<std::size_t>(rows), 0.0);
   prog.constraint_upper.assign(static_cast<std::size_t>(rows), 0.0);
-  const double target[3] = {sxx * inv_nc / scale, syy * inv_nc / scale, 0.5 * (sxy + syx) * inv_nc / scale};
-  for (int k = 0; k < 3; ++k)
-    prog.constraint_lower[static_cast<std::size_t>(balance_rows + k)] =
-        prog.constraint_upper[static_cast<std::size_t>(balance_rows + k)] = target[k];
-  for (std::int64_t k = 0; k < coulomb_rows; ++k)
-    prog.constraint_lower[static_cast<std::size_t>(balance_rows + 3 + k)] = -solvers::kInf;
+  for (std::size_t k = 0; k < keep.size(); ++k)
+    prog.constraint_lower[k] = prog.constraint_upper[k] = eq_target[static_cast<std::size_t>(keep[k])];
+  if (frictional) {
+    std::int64_t row = n_keep;
+    for (std::size_t col = 0; col + 1 < nv; col += 2) {  // columns come in (fn, ft) pairs
+      const auto cf = static_cast<std::int64_t>(col);
+      prog.constraints.add(row, cf + 1, 1.0), prog.constraints.add(row, cf, -mu);      //  ft - mu fn <= 0
+      prog.constraints.add(row + 1, cf + 1, -1.0), prog.constraints.add(row + 1, cf, -mu);  // -ft - mu fn <= 0
+      prog.constraint_lower[static_cast<std::size_t>(row)] = prog.constraint_lower[static_cast<std::size_t>(row + 1)] = -solvers::kInf;
+      row += 2;
+    }
+  }
   prog.lower.assign(nv, -solvers::kInf);
   prog.upper.assign(nv, solvers::kInf);
   for (std::size_t col = 0; col < nv; ++col)
     if (m.column_kind[col] == 'n') prog.lower[col] = 0.0;
-  r.n_equalities = balance_rows + 3;
+  r.n_equalities = n_keep;
+  r.n_dropped_equalities = eq_rows - n_keep;
   r.n_inequalities = coulomb_rows;
   r.observed_coulomb_excess = 0.0;
   if (frictional)
     for (std::size_t col = 0; col + 1 < nv; col += 2)
       r.observed_coulomb_excess = std::max(r.observed_coulomb_excess,
                                            (std::abs(m.forces[col + 1]) - mu * m.forces[col]) / scale);
+  // A solution must also satisfy the dropped rows (they are combinations of the kept ones
+  // only if their targets are consistent): the worst equality residual over all rows.
+  const double consistency_tol = 1e3 * opt.optimizer.constraint_tol + 1e-9;
+  auto consistent = [&](const std::vector<double>& x) {
+    const std::vector<double> ex = eq.multiply(x);
+    double worst = 0.0;
+    for (std::size_t k = 0; k < ex.size(); ++k) worst = std::max(worst, std::abs(ex[k] - eq_target[k]));
+    return worst <= consistency_tol;
+  };
   r.build_s = seconds_since(t0);
 
   // --- distance of the observed state: min 1/2 |x - x_obs|^2 over the admissible set --------
@@ -173,7 +196,8 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
     qp.quadratic_diagonal.assign(nv, 1.0);
     qp.linear.resize(nv);
     for (std::size_t c = 0; c < nv; ++c) qp.linear[c] = -x_obs[c];
-    const solvers::OptimizeReport d = solvers::optimize(qp, opt.optimizer, &start);
+    solvers::OptimizeReport d = solvers::optimize(qp, opt.optimizer, &start);
+    if (solved(d.status) && !consistent(d.x)) d.status = solvers::OptimizeStatus::infeasible;
     r.distance_status = solvers::to_string(d.status);
     r.admissible_set_empty = d.status == solvers::OptimizeStatus::infeasible;
     if (solved(d.status)) {
@@ -228,7 +252,8 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
         lp.linear[col] = sense == 0 ? 1.0 : -1.0;
         const solvers::WarmStart& ws = previous[static_cast<std::size_t>(sense)].x.empty()
                                            ? start : previous[static_cast<std::size_t>(sense)];
-        const solvers::OptimizeReport o = solvers::optimize(lp, opt.optimizer, &ws);
+        solvers::OptimizeReport o = solvers::optimize(lp, opt.optimizer, &ws);
+        if (solved(o.status) && !consistent(o.x)) o.status = solvers::OptimizeStatus::infeasible;
         r.total_iterations += std::max<std::int64_t>(o.iterations, 0);
         const double value = solved(o.status) ? o.x[col] * scale : core::kNaN;
         if (sense == 0) cr.fn_min = value, cr.status_min = solvers::to_string(o.status), cr.iterations_min = o.iterations;

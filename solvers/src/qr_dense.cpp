@@ -2,6 +2,7 @@
 // the sparse backend on small systems (STYLE.md 18); O(m n min(m, n)) time, O(m n) memory.
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <chrono>
 #include <limits>
 
@@ -37,6 +38,12 @@ RankReport rank_dense_svd(const SparseMatrix& a, const RankOptions& opt) {
     if (sigma(k) > tol) ++r.rank;
   r.factorize_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.termination = "ok";
+  if (opt.independent_rows && m > 0 && n > 0) {
+    // Column-pivoted QR of A^T: its first `rank` pivots are independent rows of A.
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(d.transpose());
+    for (Eigen::Index k = 0; k < r.rank; ++k) r.independent_rows.push_back(qr.colsPermutation().indices()(k));
+    std::sort(r.independent_rows.begin(), r.independent_rows.end());
+  }
   if (opt.null_space) {
     const auto t1 = std::chrono::steady_clock::now();
     const Eigen::Index k = n - r.rank;

@@ -7,6 +7,7 @@
 // by applying Q (Householder form) to the trailing columns of the identity.
 #include <SuiteSparseQR.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -118,6 +119,24 @@ RankReport rank_sparse_qr(const SparseMatrix& a, const RankOptions& opt) {
       r.rank = rank;
       r.tolerance_used = c.cc.SPQR_tol_used;
       r.termination = "ok";
+      if (opt.independent_rows) {
+        // R is squeezed: a column that Heath's rank detection declared dead has no entry in
+        // the next "diagonal" row. The live columns of A^T E — rows E[k] of A — are independent.
+        const auto* rp = static_cast<const Long*>(R->p);
+        const auto* ri = static_cast<const Long*>(R->i);
+        const auto* rx = static_cast<const double*>(R->x);
+        Long live = 0;
+        for (Long k = 0; k < static_cast<Long>(R->ncol) && live < rank; ++k) {
+          bool pivot = false;
+          for (Long q = rp[k]; q < rp[k + 1]; ++q)
+            if (ri[q] == live && rx[q] != 0.0) pivot = true;
+          if (pivot) {
+            r.independent_rows.push_back(E ? E[k] : k);
+            ++live;
+          }
+        }
+        std::sort(r.independent_rows.begin(), r.independent_rows.end());
+      }
       if (opt.null_space) {
         const auto t1 = std::chrono::steady_clock::now();
         const Long k = n - rank;

@@ -51,7 +51,9 @@ struct ContactRange {
 
 struct IndeterminacyReport {
   std::int64_t n_particles = -1, n_nonrattlers = -1, n_contacts = -1;
-  std::int64_t n_variables = -1, n_equalities = -1, n_inequalities = -1;
+  std::int64_t n_variables = -1, n_inequalities = -1;
+  std::int64_t n_equalities = -1;          // independent equality rows handed to Ipopt
+  std::int64_t n_dropped_equalities = -1;  // dependent rows left out (>= 2: the translations)
   double friction = core::kNaN, mean_fn = core::kNaN;
   std::string rattler_rule;
   // Observed stress sigma_ab = (1/V) sum_c f_c,a d_c,b (f_c the force on j, d_c = x_j - x_i).

@@ -33,6 +33,9 @@ struct RankOptions {
   // Also return an orthonormal basis of the null space of A (cols x (cols - rank) doubles):
   // costs one application of Q per basis vector, and memory 8 n (n - rank) bytes.
   bool null_space = false;
+  // Also return a maximal set of linearly independent rows of A (rank of them): what to keep of
+  // a redundant system of equality constraints. Free with sparse_qr (read off R's staircase).
+  bool independent_rows = false;
   // Refuse a null-space basis larger than this (the report says so) instead of exhausting memory.
   std::size_t max_null_space_bytes = std::size_t{1} << 30;  // 1 GiB
   void validate() const;  // throws core::InputError naming the field
@@ -47,6 +50,7 @@ struct RankReport {
   // Null space of A, column-major: null_space[k * cols + i] is entry i of basis vector k.
   std::vector<double> null_space;
   std::int64_t null_space_columns = -1;  // -1: not asked for (or refused, see termination)
+  std::vector<std::int64_t> independent_rows;  // ascending row indices, size rank (when asked)
   double factorize_s = kNaN;       // seconds: analysis + numerical factorization
   double null_space_s = kNaN;      // seconds: forming the null-space basis
   std::string termination;               // "ok", "null_space_too_large", "failed: ..."

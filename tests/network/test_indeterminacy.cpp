@@ -1,0 +1,143 @@
+// Extent of force indeterminacy: admissible ranges of fn on packings with known answers.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <map>
+
+#include "jamkit/core/error.hpp"
+#include "jamkit/network/indeterminacy.hpp"
+#include "network/rigidity_packings.hpp"
+
+using namespace jamkit;
+
+TEST_CASE("forces of a periodic ring are unique once the stress is fixed", "[unit][known-answer]") {
+  // The ring's only self-stress is a uniform fn (test_rigidity): with sigma_xx fixed every
+  // contact has min = max = its observed fn — the frictionless isostatic case.
+  const auto p = test::periodic_ring(4, 0.01, 0.0);
+  network::IndeterminacyOptions o;
+  o.contacts = -1;
+  o.rattler_min_contacts = 2;
+  const auto r = network::analyze_indeterminacy(p, o);
+  REQUIRE(r.n_sampled == 4);
+  CHECK(r.n_failed == 0);
+  CHECK(r.observed_feasible);
+  CHECK(r.observed_distance < 1e-6);
+  CHECK(r.stress_xx == Approx(4 * (2.0 - 0.01) * 0.01 / p.box.area()));  // sum |d| fn / V
+  CHECK(r.stress_yy == Approx(0.0).margin(1e-15));
+  for (const auto& c : r.ranges) {
+    CHECK(c.relative_min == Approx(1.0).epsilon(1e-5));
+    CHECK(c.relative_max == Approx(1.0).epsilon(1e-5));
+  }
+}
+
+TEST_CASE("triangular lattice ranges bracket the observed forces", "[unit][property]") {
+  // Highly indeterminate (110 self-stresses for 36 disks): every observed fn lies inside its
+  // range, ranges are wide, and contacts related by a lattice translation have equal ranges.
+  const auto p = test::triangular_lattice(4, 4, 1e-3, 0.5);
+  network::IndeterminacyOptions o;
+  o.contacts = -1;
+  const auto r = network::analyze_indeterminacy(p, o);
+  REQUIRE(r.n_sampled == 48);
+  CHECK(r.n_failed == 0);
+  CHECK(r.observed_feasible);
+  CHECK(r.observed_residual < 1e-14);
+  std::map<long, std::pair<double, double>> by_direction;  // branch direction -> (min, max)
+  for (const auto& c : r.ranges) {
+    CHECK(c.relative_min <= 1.0 + 1e-6);
+    CHECK(c.relative_max >= 1.0 - 1e-6);
+    CHECK(c.relative_width > 0.1);
+    const auto& ct = p.contacts[static_cast<std::size_t>(c.contact)];
+    const long dir = std::lround(std::atan2(ct.branch_y, ct.branch_x) * 100);
+    if (!by_direction.count(dir)) by_direction[dir] = {c.fn_min, c.fn_max};
+    CHECK(c.fn_min == Approx(by_direction[dir].first).margin(1e-6 * r.mean_fn));
+    CHECK(c.fn_max == Approx(by_direction[dir].second).margin(1e-6 * r.mean_fn));
+  }
+  CHECK(r.n_weak + r.n_strong == 48);
+}
+
+TEST_CASE("friction widens the admissible ranges", "[unit][property]") {
+  // Frictionless states (ft = 0) are admissible frictional states, so each frictional range
+  // contains the frictionless one.
+  const auto p = test::triangular_lattice(4, 4, 1e-3, 0.5);
+  network::IndeterminacyOptions o;
+  o.contacts = 6;
+  o.seed = 11;
+  const auto fr = network::analyze_indeterminacy(p, o);
+  o.friction = 0.0;
+  o.rattler_min_contacts = 3;
+  const auto fl = network::analyze_indeterminacy(p, o);
+  REQUIRE(fr.ranges.size() == fl.ranges.size());
+  for (std::size_t k = 0; k < fr.ranges.size(); ++k) {
+    CHECK(fr.ranges[k].contact == fl.ranges[k].contact);  // same seed, same sample
+    CHECK(fr.ranges[k].fn_min <= fl.ranges[k].fn_min + 1e-6 * fr.mean_fn);
+    CHECK(fr.ranges[k].fn_max >= fl.ranges[k].fn_max - 1e-6 * fr.mean_fn);
+  }
+}
+
+TEST_CASE("an unbalanced observed state is reported infeasible with its distance", "[unit][known-answer]") {
+  // Lattice with one contact's fn doubled: A f != 0, the admissible set is not empty, and the
+  // observed state lies at a positive distance from it.
+  auto p = test::triangular_lattice(4, 4, 1e-3, 0.5);
+  p.contacts[5].fn *= 2.0;
+  network::IndeterminacyOptions o;
+  o.contacts = 3;
+  const auto r = network::analyze_indeterminacy(p, o);
+  CHECK_FALSE(r.observed_feasible);
+  CHECK_FALSE(r.admissible_set_empty);
+  CHECK(r.observed_residual > 1e-3);
+  CHECK(r.observed_distance > 1e-3);
+  CHECK(r.n_failed == 0);
+}
+
+TEST_CASE("an empty admissible set is reported, not crashed on", "[unit][known-answer]") {
+  // A frictional ring whose contacts carry ft = 0.3 fn: balance forces ft = 0 in every
+  // admissible state, so none has the observed (nonzero) symmetric shear stress.
+  auto p = test::periodic_ring(3, 0.01, 0.5);
+  for (auto& c : p.contacts) c.ft = 0.3 * c.fn;
+  network::IndeterminacyOptions o;
+  o.contacts = -1;
+  o.rattler_min_contacts = 2;
+  const auto r = network::analyze_indeterminacy(p, o);
+  CHECK(r.admissible_set_empty);
+  CHECK(r.distance_status == "infeasible");
+  CHECK_FALSE(r.observed_feasible);
+  CHECK(r.n_failed == 3);
+  // Without the distance QP the LPs themselves say infeasible.
+  o.distance = false;
+  const auto r2 = network::analyze_indeterminacy(p, o);
+  for (const auto& c : r2.ranges) CHECK(c.status_min == "infeasible");
+}
+
+TEST_CASE("indeterminacy of rattlers only solves nothing", "[unit]") {
+  core::Packing p;
+  p.box = {20.0, 20.0};
+  p.x = {5.0, 6.9};
+  p.y = {5.0, 5.0};
+  p.radius = {1.0, 1.0};
+  p.angle = {0.0, 0.0};
+  p.contacts.push_back({.i = 0, .j = 1, .fn = 0.1});
+  p.friction = 0.5;
+  const auto r = network::analyze_indeterminacy(p, {});
+  CHECK(r.n_contacts == 0);
+  CHECK(r.n_sampled == 0);
+  CHECK(r.ranges.empty());
+}
+
+TEST_CASE("the contact sample is seeded and canonical", "[unit]") {
+  const auto p = test::triangular_lattice(4, 4, 1e-3, 0.5);
+  network::IndeterminacyOptions o;
+  o.contacts = 4;
+  o.seed = 5;
+  o.distance = false;
+  const auto a = network::analyze_indeterminacy(p, o);
+  const auto b = network::analyze_indeterminacy(p, o);
+  REQUIRE(a.ranges.size() == 4);
+  for (std::size_t k = 0; k < 4; ++k) CHECK(a.ranges[k].contact == b.ranges[k].contact);
+  for (std::size_t k = 1; k < 4; ++k) CHECK(a.ranges[k - 1].contact < a.ranges[k].contact);
+}
+
+TEST_CASE("unknown friction is a user error", "[unit]") {
+  auto p = test::triangular_lattice(4, 4, 1e-3);
+  p.friction = core::kNaN;
+  CHECK_THROWS_AS(network::analyze_indeterminacy(p, {}), core::InputError);
+}
