@@ -31,16 +31,6 @@ Runner add_analyze(CLI::App& app, const GlobalOptions&) {
   return [] { return not_built("analyze", "contact-network analysis, issue #4"); };
 }
 
-Runner add_rigidity(CLI::App& app, const GlobalOptions&) {
-  app.add_subcommand("rigidity", "Rank of the equilibrium matrix and degree of force indeterminacy");
-  return [] { return not_built("rigidity", "rigidity and indeterminacy, issue #6"); };
-}
-
-Runner add_indeterminacy(CLI::App& app, const GlobalOptions&) {
-  app.add_subcommand("indeterminacy", "Admissible force ranges of sampled contacts (Ipopt)");
-  return [] { return not_built("indeterminacy", "rigidity and indeterminacy, issue #6"); };
-}
-
 Runner add_report(CLI::App& app, const GlobalOptions&) {
   app.add_subcommand("report", "Figures and a summary of a run");
   return [] { return not_built("report", "reports, issue #7"); };

@@ -26,7 +26,7 @@ jamkit_add_tests(jamkit_core_tests
   LIBS jamkit::core)
 
 jamkit_add_tests(jamkit_network_tests
-  SOURCES network/test_rattlers.cpp network/test_rigidity.cpp network/test_indeterminacy.cpp
+  SOURCES network/test_rattlers.cpp network/test_rigidity.cpp network/test_indeterminacy.cpp network/test_rigidity_cli.cpp
   LIBS jamkit::network)
 
 jamkit_add_tests(jamkit_solvers_tests

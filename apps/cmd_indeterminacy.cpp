@@ -1,0 +1,114 @@
+// jamkit indeterminacy RUN.h5 --state K --contacts M — admissible ranges of fn for a seeded
+// sample of contacts, as LPs solved with Ipopt (network::analyze_indeterminacy).
+#include <cmath>
+#include <fstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "jamkit/core/error.hpp"
+#include "jamkit/core/run_store.hpp"
+#include "jamkit/network/indeterminacy.hpp"
+
+namespace jamkit::apps {
+namespace {
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+}  // namespace
+
+Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
+  auto* cmd = app.add_subcommand("indeterminacy", "Admissible force ranges of sampled contacts (Ipopt)");
+  struct Opts {
+    std::string run, json;
+    long state = -1;
+    std::int64_t contacts = 100;
+    std::uint64_t seed = 1;
+    double mu = core::kNaN, tol = 1e-7;
+    bool no_warm_start = false;
+  };
+  auto o = std::make_shared<Opts>();
+  cmd->add_option("run", o->run, "Run file (HDF5)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--state", o->state, "State index (default: the last)");
+  cmd->add_option("--contacts", o->contacts, "Contacts to sample (-1: all; two LPs each)");
+  cmd->add_option("--seed", o->seed, "Seed of the contact sample");
+  cmd->add_option("--tol", o->tol, "Ipopt tolerance (units of <fn>)");
+  cmd->add_option("--mu", o->mu, "Friction coefficient (overrides the run's)");
+  cmd->add_flag("--no-warm-start", o->no_warm_start, "Start every LP from the observed state");
+  cmd->add_option("--json", o->json, "Write the full report, one entry per contact, as JSON");
+  return [o, &g] {
+    core::RunReader reader(o->run);
+    if (reader.n_states() == 0) throw core::InputError(o->run, 0, "states", "0", "the run holds no state");
+    const long k = o->state < 0 ? static_cast<long>(reader.n_states()) - 1 : o->state;
+    if (k >= static_cast<long>(reader.n_states()))
+      throw core::InputError(o->run, 0, "--state", std::to_string(k),
+                             fmt::format("must be < {} (states stored)", reader.n_states()));
+    const core::StoredState s = reader.read_state(static_cast<std::size_t>(k));
+    core::validate_packing(s.packing, o->run);
+    network::IndeterminacyOptions opt;
+    opt.contacts = o->contacts;
+    opt.seed = o->seed;
+    opt.friction = o->mu;
+    opt.optimizer.tol = o->tol;
+    opt.optimizer.warm_start = !o->no_warm_start;
+    opt.optimizer.verbose = g.verbose;
+    if (std::isnan(opt.friction) && std::isnan(s.packing.friction))
+      throw core::InputError(o->run, 0, "friction", "nan", "not recorded in the run: give --mu");
+    opt.validate();
+    core::Progress bar("indeterminacy", opt.contacts > 0 ? static_cast<std::size_t>(opt.contacts) : 0, g.verbosity());
+    const network::IndeterminacyReport r =
+        network::analyze_indeterminacy(s.packing, opt, [&bar](std::size_t done, std::size_t) { bar.update(done); });
+    bar.finish(fmt::format("{} contacts", r.n_sampled));
+    if (g.verbosity() != core::Verbosity::quiet) {
+      fmt::print("{} state {}: N' = {}, Nc = {}, mu = {}, {} contacts sampled (seed {}), {} failed\n", o->run, k,
+                 r.n_nonrattlers, r.n_contacts, r.friction, r.n_sampled, r.seed, r.n_failed);
+      fmt::print("observed state: |Af|/|f| = {:.2e}, Coulomb excess {:.2e}, distance {:.2e} ({}): {}\n",
+                 r.observed_residual, r.observed_coulomb_excess, r.observed_distance, r.distance_status,
+                 r.admissible_set_empty ? "admissible set EMPTY" : r.observed_feasible ? "feasible" : "NOT feasible");
+      fmt::print("mean relative width (max - min)/fn: weak {:.4f} ({}), strong {:.4f} ({}), all {:.4f}\n",
+                 r.mean_relative_width_weak, r.n_weak, r.mean_relative_width_strong, r.n_strong, r.mean_relative_width);
+      fmt::print("Ipopt tol {:.1e}, warm start {}: {:.2f} s per contact, {:.2f} s total ({} iterations)\n",
+                 r.optimizer_tol, r.warm_start ? "on" : "off", r.mean_range_s, r.total_s, r.total_iterations);
+      if (g.verbose)
+        for (const auto& c : r.ranges)
+          fmt::print("  contact {:>7} ({:>6},{:>6}) fn {:.4e}: [{:.4f}, {:.4f}] x fn  {} {}\n", c.contact, c.i, c.j,
+                     c.fn_observed, c.relative_min, c.relative_max, c.status_min, c.status_max);
+    }
+    if (!o->json.empty()) {
+      nlohmann::json ranges = nlohmann::json::array();
+      for (const auto& c : r.ranges)
+        ranges.push_back({{"contact", c.contact}, {"i", c.i}, {"j", c.j}, {"fn", c.fn_observed},
+                          {"fn_min", number(c.fn_min)}, {"fn_max", number(c.fn_max)},
+                          {"relative_min", number(c.relative_min)}, {"relative_max", number(c.relative_max)},
+                          {"relative_width", number(c.relative_width)}, {"weak", c.weak},
+                          {"status_min", c.status_min}, {"status_max", c.status_max},
+                          {"iterations_min", c.iterations_min}, {"iterations_max", c.iterations_max},
+                          {"seconds", number(c.seconds)}});
+      nlohmann::json j = {
+          {"source", o->run}, {"state", k}, {"n_particles", r.n_particles}, {"n_nonrattlers", r.n_nonrattlers},
+          {"n_contacts", r.n_contacts}, {"friction", number(r.friction)}, {"mean_fn", number(r.mean_fn)},
+          {"rattler_rule", r.rattler_rule}, {"n_variables", r.n_variables}, {"n_equalities", r.n_equalities},
+          {"n_dropped_equalities", r.n_dropped_equalities}, {"n_inequalities", r.n_inequalities},
+          {"stress", {{"xx", number(r.stress_xx)}, {"yy", number(r.stress_yy)}, {"xy", number(r.stress_xy)}, {"yx", number(r.stress_yx)}}},
+          {"observed_residual", number(r.observed_residual)}, {"observed_coulomb_excess", number(r.observed_coulomb_excess)},
+          {"observed_distance", number(r.observed_distance)}, {"distance_status", r.distance_status},
+          {"observed_feasible", r.observed_feasible}, {"admissible_set_empty", r.admissible_set_empty},
+          {"seed", r.seed}, {"n_requested", r.n_requested}, {"n_sampled", r.n_sampled}, {"n_failed", r.n_failed},
+          {"n_weak", r.n_weak}, {"n_strong", r.n_strong},
+          {"mean_relative_width_weak", number(r.mean_relative_width_weak)},
+          {"mean_relative_width_strong", number(r.mean_relative_width_strong)},
+          {"mean_relative_width", number(r.mean_relative_width)}, {"optimizer_tol", r.optimizer_tol},
+          {"warm_start", r.warm_start}, {"build_s", number(r.build_s)}, {"distance_s", number(r.distance_s)},
+          {"ranges_s", number(r.ranges_s)}, {"mean_range_s", number(r.mean_range_s)}, {"total_s", number(r.total_s)},
+          {"total_iterations", r.total_iterations}, {"ranges", ranges}};
+      std::ofstream(o->json) << j.dump(2) << "\n";
+    }
+    if (r.n_failed > 0) {
+      fmt::print(stderr, "jamkit indeterminacy: {} of {} ranges not solved{}\n", r.n_failed, r.n_sampled,
+                 r.admissible_set_empty ? " (no admissible force state has the observed stress)" : "");
+      return static_cast<int>(core::ExitCode::not_converged);
+    }
+    return 0;
+  };
+}
+
+}  // namespace jamkit::apps
