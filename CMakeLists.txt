@@ -35,6 +35,7 @@ add_subdirectory(solvers)
 add_subdirectory(engine)
 add_subdirectory(network)
 add_subdirectory(apps)
+add_subdirectory(bench)
 
 if(JAMKIT_BUILD_TESTS)
   enable_testing()

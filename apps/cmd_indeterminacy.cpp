@@ -24,7 +24,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     std::int64_t contacts = 100;
     std::uint64_t seed = 1;
     double mu = core::kNaN, tol = 1e-7;
-    bool no_warm_start = false;
+    bool warm_start = false;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("run", o->run, "Run file (HDF5)")->required()->check(CLI::ExistingFile);
@@ -33,7 +33,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--seed", o->seed, "Seed of the contact sample");
   cmd->add_option("--tol", o->tol, "Ipopt tolerance (units of <fn>)");
   cmd->add_option("--mu", o->mu, "Friction coefficient (overrides the run's)");
-  cmd->add_flag("--no-warm-start", o->no_warm_start, "Start every LP from the observed state");
+  cmd->add_flag("--warm-start", o->warm_start, "Start each LP from the previous solution (default: from the observed state)");
   cmd->add_option("--json", o->json, "Write the full report, one entry per contact, as JSON");
   return [o, &g] {
     core::RunReader reader(o->run);
@@ -49,7 +49,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     opt.seed = o->seed;
     opt.friction = o->mu;
     opt.optimizer.tol = o->tol;
-    opt.optimizer.warm_start = !o->no_warm_start;
+    opt.optimizer.warm_start = o->warm_start;
     opt.optimizer.verbose = g.verbose;
     if (std::isnan(opt.friction) && std::isnan(s.packing.friction))
       throw core::InputError(o->run, 0, "friction", "nan", "not recorded in the run: give --mu");

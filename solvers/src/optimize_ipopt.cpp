@@ -268,6 +268,7 @@ OptimizeReport optimize(const Program& p, const OptimizeOptions& opt, const Warm
     o.SetStringValue("hessian_approximation", "limited-memory");
   } else {
     o.SetStringValue("hessian_constant", "yes");
+    if (opt.mehrotra) o.SetStringValue("mehrotra_algorithm", "yes");
   }
   // A start with x only is an initial point; with multipliers too (a previous report) and
   // opt.warm_start it is an Ipopt warm start (primal-dual point, small initial barrier).

@@ -32,7 +32,9 @@ struct IndeterminacyOptions {
   double feasibility_tol = 1e-6;
   bool distance = true;         // solve the QP for the distance of the observed state (one solve)
   // Ipopt: tol is the accuracy of each bound (units of <fn>): 1e-6 is plenty for widths.
-  solvers::OptimizeOptions optimizer{.tol = 1e-7, .constraint_tol = 1e-8};
+  // Warm starts are off: measured on lattices, a warm-started LP took 2-10x the iterations of a
+  // cold one started from the observed state (docs/benchmarks.md).
+  solvers::OptimizeOptions optimizer{.tol = 1e-7, .constraint_tol = 1e-8, .warm_start = false};
   void validate() const;        // throws core::InputError naming the field
 };
 

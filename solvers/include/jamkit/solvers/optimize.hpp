@@ -53,6 +53,9 @@ struct OptimizeOptions {
   // Start from WarmStart's x and multipliers (Ipopt warm_start_init_point): fewer iterations
   // when the new program is close to the old one; ignored without a WarmStart.
   bool warm_start = true;
+  // Mehrotra's predictor-corrector (Ipopt mehrotra_algorithm): for LPs and convex QPs only
+  // (ignored with a nonlinear objective); usually far fewer iterations on LPs.
+  bool mehrotra = false;
   void validate() const;  // throws core::InputError naming the field
 };
 
