@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <algorithm>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -36,6 +37,54 @@ inline core::Packing triangular_lattice(int nx, int ny, double overlap, double m
       for (int q : {id(i + 1, j), up_left, up_right})
         p.contacts.push_back({.i = std::min(k, q), .j = std::max(k, q), .fn = overlap, .ft = 0.0, .overlap = overlap});
     }
+  p.friction = mu;
+  p.update_contact_geometry();
+  p.canonicalize_contacts();
+  return p;
+}
+
+// Periodic kagome lattice (z = 4) of 3 nx ny equal disks (ny even), bond length 2 - overlap,
+// every contact fn = overlap, ft = 0: each disk's four neighbours form two opposite pairs, so
+// forces and torques cancel exactly. Unit cell origin (2b i + b (j mod 2), sqrt(3) b j), sites
+// at 0, (b, 0), (b/2, sqrt(3) b/2); contacts found by distance (cell grid).
+inline core::Packing kagome_lattice(int nx, int ny, double overlap, double mu = 0.5) {
+  core::Packing p;
+  const double b = 2.0 - overlap, h = std::sqrt(3.0) * b;
+  p.box = {2.0 * b * nx, h * ny};
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double ox = 2.0 * b * i + b * (j % 2), oy = h * j;
+      for (auto [sx, sy] : {std::pair{0.0, 0.0}, {b, 0.0}, {0.5 * b, 0.5 * h}}) {
+        p.x.push_back(core::Box::wrap(ox + sx, p.box.lx));
+        p.y.push_back(core::Box::wrap(oy + sy, p.box.ly));
+      }
+    }
+  const std::size_t n = p.x.size();
+  p.radius.assign(n, 1.0);
+  p.angle.assign(n, 0.0);
+  // Grid of cells of side >= b: neighbours are in the 3 x 3 block around a disk's cell.
+  const int gx = std::max(1, static_cast<int>(p.box.lx / (1.01 * b))), gy = std::max(1, static_cast<int>(p.box.ly / (1.01 * b)));
+  std::vector<std::vector<int>> cell(static_cast<std::size_t>(gx * gy));
+  auto cell_of = [&](std::size_t k) {
+    const int cx = std::min(gx - 1, static_cast<int>(p.x[k] / p.box.lx * gx));
+    const int cy = std::min(gy - 1, static_cast<int>(p.y[k] / p.box.ly * gy));
+    return std::pair{cx, cy};
+  };
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto [cx, cy] = cell_of(k);
+    cell[static_cast<std::size_t>(cy * gx + cx)].push_back(static_cast<int>(k));
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto [cx, cy] = cell_of(k);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int q : cell[static_cast<std::size_t>(((cy + dy + gy) % gy) * gx + (cx + dx + gx) % gx)]) {
+          if (q <= static_cast<int>(k)) continue;
+          const auto d = p.box.minimum_image(p.x[static_cast<std::size_t>(q)] - p.x[k], p.y[static_cast<std::size_t>(q)] - p.y[k]);
+          if (std::abs(std::hypot(d.x, d.y) - b) < 1e-6 * b)
+            p.contacts.push_back({.i = static_cast<std::int32_t>(k), .j = q, .fn = overlap, .ft = 0.0, .overlap = overlap});
+        }
+  }
   p.friction = mu;
   p.update_contact_geometry();
   p.canonicalize_contacts();
@@ -127,10 +176,8 @@ inline double balance_forces(core::Packing& p) {
   return std::sqrt(change / norm);
 }
 
-// The lattice with each disk displaced by up to `amplitude` (seeded), forces then balanced.
-inline core::Packing perturbed_lattice(int nx, int ny, double overlap, double amplitude, std::uint64_t seed,
-                                       double mu = 0.5) {
-  core::Packing p = triangular_lattice(nx, ny, overlap, mu);
+// A packing with each disk displaced by up to `amplitude` (seeded), forces then balanced.
+inline core::Packing perturbed(core::Packing p, double overlap, double amplitude, std::uint64_t seed) {
   std::uint64_t s = seed;
   auto next = [&s] {
     std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
@@ -146,6 +193,11 @@ inline core::Packing perturbed_lattice(int nx, int ny, double overlap, double am
   for (auto& c : p.contacts) c.fn = c.overlap > 0.0 ? c.overlap : overlap;
   balance_forces(p);
   return p;
+}
+
+inline core::Packing perturbed_lattice(int nx, int ny, double overlap, double amplitude, std::uint64_t seed,
+                                       double mu = 0.5) {
+  return perturbed(triangular_lattice(nx, ny, overlap, mu), overlap, amplitude, seed);
 }
 
 }  // namespace jamkit::test

@@ -193,3 +193,18 @@ TEST_CASE("rigidity options are validated", "[unit]") {
   o.friction = -1.0;
   CHECK_THROWS(o.validate());
 }
+
+TEST_CASE("kagome lattice is balanced and has z = 4", "[unit][known-answer]") {
+  // 3 x 4 x 4 = 48 disks, 2 contacts per disk. Frictional counts: 192 - 144 + 2 = 50 expected
+  // self-stresses if only the translations were floppy; the dense reference must agree.
+  const auto p = test::kagome_lattice(4, 4, 1e-3);
+  const auto s = network::analyze_rigidity(p, options(RankBackend::sparse_qr));
+  const auto d = network::analyze_rigidity(p, options(RankBackend::dense_svd));
+  CHECK(s.n_nonrattlers == 48);
+  CHECK(s.n_contacts == 96);
+  CHECK(s.z == Approx(4.0));
+  CHECK(s.frictional.residual < 1e-14);
+  CHECK(s.frictional.rank == d.frictional.rank);
+  CHECK(s.frictionless.rank == d.frictionless.rank);
+  CHECK(s.frictional.indeterminacy - s.frictional.floppy_modes_total == 192 - 144);
+}
