@@ -190,7 +190,7 @@ inline core::Packing perturbed(core::Packing p, double overlap, double amplitude
     p.y[k] = core::Box::wrap(p.y[k] + 2.0 * amplitude * next(), p.box.ly);
   }
   p.update_contact_geometry();
-  for (auto& c : p.contacts) c.fn = c.overlap > 0.0 ? c.overlap : overlap;
+  for (auto& c : p.contacts) c.fn = overlap, c.ft = 0.0;  // the unperturbed state, then balanced
   balance_forces(p);
   return p;
 }
