@@ -53,7 +53,13 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     opt.optimizer.verbose = g.verbose;
     if (std::isnan(opt.friction) && std::isnan(s.packing.friction))
       throw core::InputError(o->run, 0, "friction", "nan", "not recorded in the run: give --mu");
-    opt.validate();
+    try {
+      opt.validate();
+    } catch (const core::InputError& e) {  // name the flag the user typed
+      const std::string flag = e.field() == "contacts" ? "--contacts" : e.field() == "friction" ? "--mu"
+                               : e.field() == "optimize.tol" ? "--tol" : e.field();
+      throw core::InputError("command line", 0, flag, e.value(), e.rule());
+    }
     core::Progress bar("indeterminacy", opt.contacts > 0 ? static_cast<std::size_t>(opt.contacts) : 0, g.verbosity());
     const network::IndeterminacyReport r =
         network::analyze_indeterminacy(s.packing, opt, [&bar](std::size_t done, std::size_t) { bar.update(done); });

@@ -58,7 +58,13 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     opt.mobilized_threshold = o->mobilized;
     opt.rank.tolerance = o->rank_tol;
     opt.rank.backend = o->backend == "dense_svd" ? solvers::RankBackend::dense_svd : solvers::RankBackend::sparse_qr;
-    opt.validate();
+    try {
+      opt.validate();
+    } catch (const core::InputError& e) {  // name the flag the user typed
+      const std::string flag = e.field() == "friction" ? "--mu" : e.field() == "mobilized_threshold" ? "--mobilized"
+                               : e.field() == "rank.tolerance" ? "--rank-tol" : e.field();
+      throw core::InputError("command line", 0, flag, e.value(), e.rule());
+    }
     const network::RigidityReport r = network::analyze_rigidity(s.packing, opt);
     if (g.verbosity() != core::Verbosity::quiet) {
       fmt::print("{} state {}: N' = {} ({} rattlers), Nc = {}, z = {:.4f}, z_iso = {:.4f}, dz = {:.4f}\n", o->run, k,

@@ -208,3 +208,19 @@ TEST_CASE("kagome lattice is balanced and has z = 4", "[unit][known-answer]") {
   CHECK(s.frictionless.rank == d.frictionless.rank);
   CHECK(s.frictional.indeterminacy - s.frictional.floppy_modes_total == 192 - 144);
 }
+
+TEMPLATE_TEST_CASE("the self-stress of a ring is the uniform normal force", "[unit][known-answer]", SparseQr, DenseSvd) {
+  // Frictionless ring of 3: the null space of A is one vector, fn equal on all three contacts,
+  // i.e. +-(1, 1, 1)/sqrt(3).
+  const auto p = test::periodic_ring(3, 0.01, 0.0);
+  network::RattlerOptions ro;
+  ro.min_contacts = 2;
+  const auto m = network::build_equilibrium_matrix(p, network::find_rattlers(p, ro), network::EquilibriumVariant::frictionless);
+  solvers::RankOptions o;
+  o.backend = TestType::backend;
+  o.null_space = true;
+  const auto r = solvers::compute_rank(m.a, o);
+  REQUIRE(r.null_space_columns == 1);
+  const double s = r.null_space[0] > 0 ? 1.0 : -1.0;
+  for (int k = 0; k < 3; ++k) CHECK(s * r.null_space[static_cast<std::size_t>(k)] == Approx(1.0 / std::sqrt(3.0)));
+}
