@@ -17,6 +17,8 @@ add_executable(jamkit
   cmd_info.cpp
   cmd_report.cpp
   cmd_stubs.cpp
+  cmd_rigidity.cpp
+  cmd_indeterminacy.cpp
 )
 target_link_libraries(jamkit PRIVATE jamkit::cli_support jamkit::core jamkit::engine
   jamkit::network jamkit::solvers CLI11::CLI11 fmt::fmt jamkit_warnings)

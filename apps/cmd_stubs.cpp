@@ -26,16 +26,6 @@ Runner add_generate(CLI::App& app, const GlobalOptions&) {
   };
 }
 
-Runner add_rigidity(CLI::App& app, const GlobalOptions&) {
-  app.add_subcommand("rigidity", "Rank of the equilibrium matrix and degree of force indeterminacy");
-  return [] { return not_built("rigidity", "rigidity and indeterminacy, issue #6"); };
-}
-
-Runner add_indeterminacy(CLI::App& app, const GlobalOptions&) {
-  app.add_subcommand("indeterminacy", "Admissible force ranges of sampled contacts (Ipopt)");
-  return [] { return not_built("indeterminacy", "rigidity and indeterminacy, issue #6"); };
-}
-
 Runner add_bench(CLI::App& app, const GlobalOptions&) {
   app.add_subcommand("bench", "Benchmarks against LAMMPS");
   return [] { return not_built("bench", "the DEM engine, issue #3"); };

@@ -6,3 +6,7 @@ target_include_directories(bench_fits PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 
 add_executable(bench_analyze bench_analyze.cpp)
 target_link_libraries(bench_analyze PRIVATE jamkit::network jamkit_warnings)
+
+add_executable(bench_rigidity bench_rigidity.cpp)
+target_link_libraries(bench_rigidity PRIVATE jamkit::network jamkit_warnings)
+target_include_directories(bench_rigidity PRIVATE ${CMAKE_SOURCE_DIR}/tests)

@@ -2,11 +2,14 @@
 # that includes its library's headers. One source per line so parallel additions merge cleanly.
 add_library(jamkit_solvers
   src/least_squares_gsl.cpp
+  src/sparse_matrix.cpp
+  src/rank.cpp
+  src/qr_spqr.cpp
+  src/qr_dense.cpp
+  src/optimize_ipopt.cpp
 )
 add_library(jamkit::solvers ALIAS jamkit_solvers)
 target_include_directories(jamkit_solvers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(jamkit_solvers
-  PRIVATE GSL::gsl
-  PRIVATE Eigen3::Eigen
-  PRIVATE jamkit_warnings
-)
+  PUBLIC jamkit::core
+  PRIVATE GSL::gsl jamkit_suitesparse PkgConfig::IPOPT Eigen3::Eigen jamkit_warnings)

@@ -32,10 +32,15 @@ jamkit_add_tests(jamkit_network_tests
     network/test_analyze_cli.cpp
     network/test_fits.cpp
     network/test_fits_json.cpp
+    network/test_rigidity.cpp
+    network/test_indeterminacy.cpp
+    network/test_rigidity_cli.cpp
   LIBS jamkit::network jamkit::cli_support)
 
 jamkit_add_tests(jamkit_solvers_tests
   SOURCES solvers/test_least_squares.cpp
+    solvers/test_rank.cpp
+    solvers/test_optimize.cpp
   LIBS jamkit::solvers)
 
 jamkit_add_tests(jamkit_report_tests

@@ -1,0 +1,288 @@
+// Extent of force indeterminacy: bounds on fn_k over the admissible force states, as LPs.
+//
+// Unknowns x = f / <fn> (the equilibrium matrix's columns: fn, ft per contact; fn only when
+// mu = 0), so that Ipopt's absolute tolerances mean the same at <xi_n> = 1e-6 and 1e-2.
+// Constraints (docs/rigidity.md):
+//   balance      A x = 0 (of [A; stress] only a maximal independent set of rows is kept: A's
+//                columns sum to zero over the Fx and over the Fy rows, so 2 rows always go);
+//   stress       (1/Nc) sum_c |d_c| n_a (fn n_b - ft t_b) = same for the observed state, for
+//                (a, b) = (x, x), (y, y) and the symmetric part of (x, y). The antisymmetric
+//                part is sum_c |d_c| ft / V = -sum_c xi_c ft / V once torque balance holds
+//                (|d| = r_i + r_j - xi), i.e. O(xi) and nearly dependent on A: left out;
+//   Coulomb      ft - mu fn <= 0 and -ft - mu fn <= 0 (the linear form of |ft| <= mu fn);
+//   bounds       fn >= 0, ft free.
+#include "jamkit/network/indeterminacy.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "jamkit/core/error.hpp"
+#include "jamkit/network/rattlers.hpp"
+#include "jamkit/network/rigidity.hpp"
+
+namespace jamkit::network {
+
+void IndeterminacyOptions::validate() const {
+  if (contacts < -1 || contacts == 0)
+    throw core::InputError("", 0, "contacts", std::to_string(contacts), "must be > 0 (-1: all)");
+  if (!std::isnan(friction) && !(friction >= 0.0 && std::isfinite(friction)))
+    throw core::InputError("", 0, "friction", core::format_value(friction), "must be finite and >= 0");
+  if (!(feasibility_tol > 0.0 && std::isfinite(feasibility_tol)))
+    throw core::InputError("", 0, "feasibility_tol", core::format_value(feasibility_tol), "must be finite and > 0");
+  if (rattler_min_contacts < -1)
+    throw core::InputError("", 0, "rattler_min_contacts", std::to_string(rattler_min_contacts), "must be >= 0 (-1: default)");
+  optimizer.validate();
+}
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// splitmix64 (Steele, Lea, Flood 2014): the same stream on every platform.
+std::uint64_t splitmix64(std::uint64_t& s) {
+  std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+bool solved(solvers::OptimizeStatus s) {
+  return s == solvers::OptimizeStatus::optimal || s == solvers::OptimizeStatus::acceptable;
+}
+
+}  // namespace
+
+IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const IndeterminacyOptions& opt,
+                                          const std::function<void(std::size_t, std::size_t)>& progress) {
+  opt.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  IndeterminacyReport r;
+  const double mu = std::isnan(opt.friction) ? p.friction : opt.friction;
+  if (std::isnan(mu))
+    throw core::InputError("", 0, "friction", "nan", "unknown for this packing: give --mu");
+  r.friction = mu;
+  r.seed = opt.seed;
+  r.n_requested = opt.contacts;
+  r.optimizer_tol = opt.optimizer.tol;
+  r.warm_start = opt.optimizer.warm_start;
+  RattlerOptions ropt = default_rattler_options(mu);
+  if (opt.rattler_min_contacts >= 0) ropt.min_contacts = opt.rattler_min_contacts;
+  r.rattler_rule = ropt.rule();
+  const RattlerReport rat = find_rattlers(p, ropt);
+  r.n_particles = static_cast<std::int64_t>(p.size());
+  r.n_nonrattlers = r.n_particles - rat.n_rattlers;
+  r.n_contacts = rat.n_active_contacts;
+  {
+    double s = 0.0;
+    std::int64_t k = 0;
+    for (const auto& c : p.contacts)
+      if (c.fn > 0.0) s += c.fn, ++k;
+    r.mean_fn = k > 0 ? s / static_cast<double>(k) : core::kNaN;
+  }
+  const bool frictional = mu > 0.0;
+  const EquilibriumMatrix m = build_equilibrium_matrix(
+      p, rat, frictional ? EquilibriumVariant::frictional : EquilibriumVariant::frictionless);
+  const std::size_t nv = m.column_contact.size();
+  r.n_variables = static_cast<std::int64_t>(nv);
+  {
+    const double fnorm = solvers::norm2(m.forces);
+    r.observed_residual = fnorm > 0.0 ? solvers::norm2(m.a.multiply(m.forces)) / fnorm : 0.0;
+  }
+  if (r.n_contacts <= 0) {  // nothing bears force (rattlers only): no program to solve
+    r.n_sampled = 0, r.n_failed = 0, r.n_weak = 0, r.n_strong = 0;
+    r.total_s = seconds_since(t0);
+    return r;
+  }
+  const double scale = r.mean_fn;
+  std::vector<double> x_obs(nv);
+  for (std::size_t c = 0; c < nv; ++c) x_obs[c] = m.forces[c] / scale;
+
+  // --- equality rows: balance (all of A) and stress, then only an independent subset -------
+  // Ipopt refuses more equalities than unknowns and struggles with dependent ones; A always has
+  // two dependent rows (translations) and more in degenerate packings (rings, chains). A
+  // maximal independent subset is read off SPQR's factorization; the dropped rows are checked
+  // after each solve, so an inconsistent target (an unattainable stress) still shows up.
+  const std::int64_t n_active = r.n_contacts;
+  const std::int64_t eq_rows = m.a.rows() + 3;
+  solvers::SparseMatrix eq(eq_rows, static_cast<std::int64_t>(nv));
+  eq.reserve(m.a.triplets().size() + 3 * nv);
+  for (const auto& t : m.a.triplets()) eq.add(t.row, t.col, t.value);
+  std::vector<double> eq_target(static_cast<std::size_t>(eq_rows), 0.0);
+  double sxx = 0.0, syy = 0.0, sxy = 0.0, syx = 0.0;
+  const double inv_nc = 1.0 / static_cast<double>(n_active);
+  const std::int64_t srow = m.a.rows();
+  for (std::size_t col = 0; col < nv; ++col) {
+    const auto& ct = p.contacts[static_cast<std::size_t>(m.column_contact[col])];
+    const core::Vec2 d = p.box.minimum_image(p.x[static_cast<std::size_t>(ct.j)] - p.x[static_cast<std::size_t>(ct.i)],
+                                             p.y[static_cast<std::size_t>(ct.j)] - p.y[static_cast<std::size_t>(ct.i)]);
+    const double len = std::hypot(d.x, d.y), nx = d.x / len, ny = d.y / len, tx = -ny, ty = nx;
+    // Force on j per unit of this unknown: +n for fn, -t for ft; stress weight |d| n_b.
+    const double ux = m.column_kind[col] == 'n' ? nx : -tx, uy = m.column_kind[col] == 'n' ? ny : -ty;
+    const double cxx = len * ux * nx, cyy = len * uy * ny, cxy = 0.5 * len * (ux * ny + uy * nx);
+    const auto c = static_cast<std::int64_t>(col);
+    if (cxx != 0.0) eq.add(srow + 0, c, cxx * inv_nc);
+    if (cyy != 0.0) eq.add(srow + 1, c, cyy * inv_nc);
+    if (cxy != 0.0) eq.add(srow + 2, c, cxy * inv_nc);
+    sxx += cxx * m.forces[col], syy += cyy * m.forces[col];
+    sxy += len * ux * ny * m.forces[col], syx += len * uy * nx * m.forces[col];
+  }
+  const double area = p.box.area();
+  r.stress_xx = sxx / area, r.stress_yy = syy / area, r.stress_xy = sxy / area, r.stress_yx = syx / area;
+  eq_target[static_cast<std::size_t>(srow + 0)] = sxx * inv_nc / scale;
+  eq_target[static_cast<std::size_t>(srow + 1)] = syy * inv_nc / scale;
+  eq_target[static_cast<std::size_t>(srow + 2)] = 0.5 * (sxy + syx) * inv_nc / scale;
+  solvers::RankOptions ro;
+  ro.independent_rows = true;
+  const solvers::RankReport eq_rank = solvers::compute_rank(eq, ro);
+  const std::vector<std::int64_t>& keep = eq_rank.independent_rows;
+  std::vector<std::int64_t> new_row(static_cast<std::size_t>(eq_rows), -1);
+  for (std::size_t k = 0; k < keep.size(); ++k) new_row[static_cast<std::size_t>(keep[k])] = static_cast<std::int64_t>(k);
+
+  // --- the constraint matrix G: kept equalities, then Coulomb ---------------------------------
+  solvers::Program prog;
+  prog.n_variables = nv;
+  const auto n_keep = static_cast<std::int64_t>(keep.size());
+  const std::int64_t coulomb_rows = frictional ? 2 * n_active : 0;
+  const std::int64_t rows = n_keep + coulomb_rows;
+  prog.constraints = solvers::SparseMatrix(rows, static_cast<std::int64_t>(nv));
+  prog.constraints.reserve(eq.triplets().size() + 4 * nv);
+  for (const auto& t : eq.triplets())
+    if (new_row[static_cast<std::size_t>(t.row)] >= 0) prog.constraints.add(new_row[static_cast<std::size_t>(t.row)], t.col, t.value);
+  prog.constraint_lower.assign(static_cast<std::size_t>(rows), 0.0);
+  prog.constraint_upper.assign(static_cast<std::size_t>(rows), 0.0);
+  for (std::size_t k = 0; k < keep.size(); ++k)
+    prog.constraint_lower[k] = prog.constraint_upper[k] = eq_target[static_cast<std::size_t>(keep[k])];
+  if (frictional) {
+    std::int64_t row = n_keep;
+    for (std::size_t col = 0; col + 1 < nv; col += 2) {  // columns come in (fn, ft) pairs
+      const auto cf = static_cast<std::int64_t>(col);
+      prog.constraints.add(row, cf + 1, 1.0), prog.constraints.add(row, cf, -mu);      //  ft - mu fn <= 0
+      prog.constraints.add(row + 1, cf + 1, -1.0), prog.constraints.add(row + 1, cf, -mu);  // -ft - mu fn <= 0
+      prog.constraint_lower[static_cast<std::size_t>(row)] = prog.constraint_lower[static_cast<std::size_t>(row + 1)] = -solvers::kInf;
+      row += 2;
+    }
+  }
+  prog.lower.assign(nv, -solvers::kInf);
+  prog.upper.assign(nv, solvers::kInf);
+  for (std::size_t col = 0; col < nv; ++col)
+    if (m.column_kind[col] == 'n') prog.lower[col] = 0.0;
+  r.n_equalities = n_keep;
+  r.n_dropped_equalities = eq_rows - n_keep;
+  r.n_inequalities = coulomb_rows;
+  r.observed_coulomb_excess = 0.0;
+  if (frictional)
+    for (std::size_t col = 0; col + 1 < nv; col += 2)
+      r.observed_coulomb_excess = std::max(r.observed_coulomb_excess,
+                                           (std::abs(m.forces[col + 1]) - mu * m.forces[col]) / scale);
+  // A solution must also satisfy the dropped rows (they are combinations of the kept ones
+  // only if their targets are consistent): the worst equality residual over all rows.
+  const double consistency_tol = 1e3 * opt.optimizer.constraint_tol + 1e-9;
+  auto consistent = [&](const std::vector<double>& x) {
+    const std::vector<double> ex = eq.multiply(x);
+    double worst = 0.0;
+    for (std::size_t k = 0; k < ex.size(); ++k) worst = std::max(worst, std::abs(ex[k] - eq_target[k]));
+    return worst <= consistency_tol;
+  };
+  r.build_s = seconds_since(t0);
+
+  // --- distance of the observed state: min 1/2 |x - x_obs|^2 over the admissible set --------
+  solvers::WarmStart start{x_obs, {}, {}, {}};
+  if (opt.distance) {
+    const auto t1 = std::chrono::steady_clock::now();
+    solvers::Program qp = prog;
+    qp.quadratic_diagonal.assign(nv, 1.0);
+    qp.linear.resize(nv);
+    for (std::size_t c = 0; c < nv; ++c) qp.linear[c] = -x_obs[c];
+    solvers::OptimizeReport d = solvers::optimize(qp, opt.optimizer, &start);
+    if (solved(d.status) && !consistent(d.x)) d.status = solvers::OptimizeStatus::infeasible;
+    r.distance_status = solvers::to_string(d.status);
+    r.admissible_set_empty = d.status == solvers::OptimizeStatus::infeasible;
+    if (solved(d.status)) {
+      std::vector<double> diff(nv);
+      for (std::size_t c = 0; c < nv; ++c) diff[c] = d.x[c] - x_obs[c];
+      r.observed_distance = solvers::norm2(diff) / solvers::norm2(x_obs);
+      r.observed_feasible = r.observed_distance <= opt.feasibility_tol;
+    }
+    r.distance_s = seconds_since(t1);
+  } else {
+    r.observed_feasible = r.observed_residual <= opt.feasibility_tol && r.observed_coulomb_excess <= opt.feasibility_tol;
+  }
+
+  // --- the sample of contacts ---------------------------------------------------------------
+  std::vector<std::size_t> fn_columns;  // the fn column of each active contact, canonical order
+  for (std::size_t col = 0; col < nv; ++col)
+    if (m.column_kind[col] == 'n') fn_columns.push_back(col);
+  std::vector<std::size_t> sample = fn_columns;
+  if (opt.contacts > 0 && static_cast<std::size_t>(opt.contacts) < sample.size()) {
+    std::uint64_t state = opt.seed;
+    const std::size_t want = static_cast<std::size_t>(opt.contacts);
+    for (std::size_t k = 0; k < want; ++k) {  // partial Fisher-Yates
+      const std::size_t left = sample.size() - k;
+      const std::size_t pick = k + static_cast<std::size_t>(splitmix64(state) % left);
+      std::swap(sample[k], sample[pick]);
+    }
+    sample.resize(want);
+    std::sort(sample.begin(), sample.end());
+  }
+  r.n_sampled = static_cast<std::int64_t>(sample.size());
+
+  const auto t2 = std::chrono::steady_clock::now();
+  r.n_failed = 0;
+  r.total_iterations = 0;
+  std::vector<solvers::WarmStart> previous(2);  // last solution of the min and of the max LP
+  for (std::size_t q = 0; q < sample.size(); ++q) {
+    const std::size_t col = sample[q];
+    const auto t3 = std::chrono::steady_clock::now();
+    ContactRange cr;
+    cr.contact = m.column_contact[col];
+    const auto& ct = p.contacts[static_cast<std::size_t>(cr.contact)];
+    cr.i = ct.i, cr.j = ct.j;
+    cr.fn_observed = ct.fn;
+    cr.weak = ct.fn <= r.mean_fn;
+    if (r.admissible_set_empty) {
+      cr.status_min = cr.status_max = "skipped: admissible set empty";
+      ++r.n_failed;
+    } else {
+      for (int sense = 0; sense < 2; ++sense) {  // 0: min fn_k, 1: max fn_k (min -fn_k)
+        solvers::Program& lp = prog;  // same constraints every time: only c changes
+        lp.linear.assign(nv, 0.0);
+        lp.linear[col] = sense == 0 ? 1.0 : -1.0;
+        const solvers::WarmStart& ws = previous[static_cast<std::size_t>(sense)].x.empty()
+                                           ? start : previous[static_cast<std::size_t>(sense)];
+        solvers::OptimizeReport o = solvers::optimize(lp, opt.optimizer, &ws);
+        if (solved(o.status) && !consistent(o.x)) o.status = solvers::OptimizeStatus::infeasible;
+        r.total_iterations += std::max<std::int64_t>(o.iterations, 0);
+        const double value = solved(o.status) ? o.x[col] * scale : core::kNaN;
+        if (sense == 0) cr.fn_min = value, cr.status_min = solvers::to_string(o.status), cr.iterations_min = o.iterations;
+        else cr.fn_max = value, cr.status_max = solvers::to_string(o.status), cr.iterations_max = o.iterations;
+        if (solved(o.status) && opt.optimizer.warm_start) previous[static_cast<std::size_t>(sense)] = o.warm_start();
+      }
+      if (std::isnan(cr.fn_min) || std::isnan(cr.fn_max)) ++r.n_failed;
+      cr.relative_min = cr.fn_min / cr.fn_observed;
+      cr.relative_max = cr.fn_max / cr.fn_observed;
+      cr.relative_width = (cr.fn_max - cr.fn_min) / cr.fn_observed;
+    }
+    cr.seconds = seconds_since(t3);
+    r.ranges.push_back(cr);
+    if (progress) progress(q + 1, sample.size());
+  }
+  r.ranges_s = seconds_since(t2);
+  r.mean_range_s = sample.empty() ? core::kNaN : r.ranges_s / static_cast<double>(sample.size());
+  double ww = 0.0, ws = 0.0;
+  r.n_weak = 0, r.n_strong = 0;
+  for (const auto& cr : r.ranges) {
+    if (std::isnan(cr.relative_width)) continue;
+    if (cr.weak) ww += cr.relative_width, ++r.n_weak;
+    else ws += cr.relative_width, ++r.n_strong;
+  }
+  if (r.n_weak > 0) r.mean_relative_width_weak = ww / static_cast<double>(r.n_weak);
+  if (r.n_strong > 0) r.mean_relative_width_strong = ws / static_cast<double>(r.n_strong);
+  if (r.n_weak + r.n_strong > 0) r.mean_relative_width = (ww + ws) / static_cast<double>(r.n_weak + r.n_strong);
+  r.total_s = seconds_since(t0);
+  return r;
+}
+
+}  // namespace jamkit::network
