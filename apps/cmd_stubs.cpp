@@ -11,21 +11,6 @@ int not_built(const char* command, const char* issue) {
   return 1;
 }
 
-Runner add_generate(CLI::App& app, const GlobalOptions&) {
-  auto* cmd = app.add_subcommand("generate", "Generate a jammed packing by quasi-static compression");
-  struct Opts {
-    std::string scene, output, resume;
-  };
-  auto o = std::make_shared<Opts>();
-  cmd->add_option("scene", o->scene, "Scene file (TOML)")->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", o->output, "Run file to write (HDF5)");
-  cmd->add_option("--resume", o->resume, "Continue an interrupted run from its last stored state");
-  return [o] {
-    if (!o->scene.empty()) (void)core::load_scene(o->scene);  // bad scenes fail with exit code 2
-    return not_built("generate", "the DEM engine, issue #3");
-  };
-}
-
 Runner add_analyze(CLI::App& app, const GlobalOptions&) {
   app.add_subcommand("analyze", "Analyse the contact network of a packing");
   return [] { return not_built("analyze", "contact-network analysis, issue #4"); };

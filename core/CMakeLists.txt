@@ -2,6 +2,7 @@ configure_file(include/jamkit/core/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/ge
 
 add_library(jamkit_core
   src/error.cpp
+  src/lammps_data.cpp
   src/packing.cpp
   src/progress.cpp
   src/run_store.cpp

@@ -1,5 +1,11 @@
-# jamkit::engine — no sources yet; see ARCHITECTURE.md for what it will hold.
-add_library(jamkit_engine INTERFACE)
+# jamkit::engine — the DEM engine: contact laws, neighbour lists, relaxers, the compression
+# protocol (docs/engine.md).
+add_library(jamkit_engine
+  src/placement.cpp
+  src/protocol.cpp
+  src/relax.cpp
+  src/simulation.cpp
+)
 add_library(jamkit::engine ALIAS jamkit_engine)
-target_include_directories(jamkit_engine INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(jamkit_engine INTERFACE jamkit::core)
+target_include_directories(jamkit_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(jamkit_engine PUBLIC jamkit::core PRIVATE OpenMP::OpenMP_CXX jamkit_warnings)

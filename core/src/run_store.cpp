@@ -11,6 +11,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <set>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -471,6 +474,22 @@ StoredState RunReader::read_state(std::size_t k) const {
   in.wall_s = r.attr_double(gid, "wall_s").value_or(kNaN);
   in.total_wall_s = r.attr_double(gid, "total_wall_s").value_or(kNaN);
   in.termination = r.attr_string(gid, "termination").value_or("");
+  // Every other numeric scalar attribute goes back into `extra` (the engine keeps what a resumed
+  // run needs there), so append_state(read_state(k)) round-trips.
+  static const std::set<std::string> known = {
+      "Lx", "Ly", "mean_overlap", "packing_fraction", "max_residual", "max_torque_residual", "tol",
+      "mean_fn", "friction", "steps", "total_steps", "wall_s", "total_wall_s", "n_particles",
+      "n_contacts", "termination"};
+  std::vector<std::string> names;
+  H5Aiterate2(gid, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+              [](hid_t, const char* name, const H5A_info_t*, void* data) -> herr_t {
+                static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+                return 0;
+              },
+              &names);
+  for (const auto& name : names)
+    if (!known.count(name))
+      if (auto v = r.attr_double(gid, name)) in.extra[name] = *v;
   validate_packing(p, path_ + ":" + base);
   return s;
 }

@@ -1,0 +1,72 @@
+// jamkit::engine protocol — what `jamkit generate` does (SPEC.md, Protocol): start from random
+// placement (or a given configuration), compress quasi-statically by affine rescaling of
+// positions and box (radii fixed), relax after every step, and store each relaxed jammed state
+// whose <xi_n> lands on the grid first_mean_overlap * 10^(k / states_per_decade), until
+// <xi_n> exceeds target_mean_overlap.
+//
+//   core::RunWriter w = core::RunWriter::create(path, scene.text, core::Provenance::current(seed));
+//   engine::GenerateReport r = engine::generate(scene, w, engine::GenerateStart::fresh(scene), opts);
+//
+// Step sizes: a coarse step in phi while unjammed, halved whenever a step jams the packing
+// beyond the next grid value; once jammed, steps from the secant of <xi_n>(phi) (a relaxed
+// jammed state's <xi_n> is roughly linear in phi - phi_J), rejected and retried when they
+// overshoot. Everything the next step depends on is a function of the last stored state and
+// of the attributes stored with it (StateInfo::extra), so --resume continues bit for bit.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "jamkit/core/run_store.hpp"
+#include "jamkit/core/scene.hpp"
+#include "jamkit/engine/relax.hpp"
+
+namespace jamkit::engine {
+
+// Where a run starts.
+struct GenerateStart {
+  core::Packing packing;               // the configuration (random placement, a file, a stored state)
+  std::optional<core::StateInfo> resumed;  // set when continuing a run from its last stored state
+  // Random placement, or start.from of the scene (a jamkit run or a LAMMPS data file).
+  static GenerateStart from_scene(const core::Scene& scene);
+  // The last stored state of an interrupted run.
+  static GenerateStart resume(const core::StoredState& last);
+};
+
+struct GenerateOptions {
+  const std::atomic<bool>* stop = nullptr;  // checked between and during relaxations
+  // Called after each stored state (index, packing, info): progress display.
+  std::function<void(std::size_t, const core::Packing&, const core::StateInfo&)> on_state;
+  // Called after each relaxation (packing fraction, its report, the decision taken: "unjammed",
+  // "rejected", "accepted", "stored"): the --verbose log.
+  std::function<void(double, const RelaxReport&, const char*)> on_relaxation;
+  SimulationOptions simulation;             // neighbour-list skin, spatial sorting
+  double coarse_phi_step = 0.02;            // initial step in phi while unjammed; halved near jamming
+};
+
+struct GenerateReport {
+  std::string termination;          // "target_reached", "interrupted", "max_states"
+  std::int64_t states_stored = -1;  // by this invocation
+  std::int64_t states_total = -1;   // in the run file
+  std::int64_t relaxations = -1;    // including rejected trial steps
+  std::int64_t rejected_steps = -1; // compression steps undone (overshoot)
+  std::int64_t md_steps = -1;       // by this invocation
+  std::int64_t max_steps_states = -1;  // stored states whose relaxation hit max_relax_steps
+  double max_residual = core::kNaN;    // largest max_residual (force or torque) of the stored states
+  double final_mean_overlap = core::kNaN;
+  double dt = core::kNaN;           // base timestep used
+  double wall_s = core::kNaN;
+  double relax_s = core::kNaN;      // of which relaxation
+  double write_s = core::kNaN;      // of which writing the run file
+};
+
+GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, GenerateStart start,
+                        const GenerateOptions& options);
+
+// Expected number of stored states: the grid values from first to the first beyond target.
+std::int64_t expected_states(const core::Scene& scene);
+
+}  // namespace jamkit::engine

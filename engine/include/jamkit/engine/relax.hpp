@@ -1,0 +1,59 @@
+// jamkit::engine relaxation — brings a Simulation to static equilibrium (SPEC.md, Protocol 3):
+//   max_i |F_i| <= tol <fn>  and  max_i |tau_i| / r_i <= tol <fn>,
+// <fn> the mean normal force over contacts. A packing whose overlaps all fall below
+// `unjammed_overlap` (or that has no contacts) is unjammed: relaxed, with no forces to balance.
+//
+//   engine::RelaxOptions o;  o.tol = 1e-8;  o.dt = engine::automatic_dt(sim, scene);
+//   engine::RelaxReport r = engine::relax(sim, o);
+//   if (r.termination == "converged") ...
+//
+// Methods (docs/engine.md): FIRE (Bitzek et al., PRL 97, 170201 (2006), with the FIRE 2.0
+// modifications of Guenole et al., Comput. Mater. Sci. 175, 109584 (2020)) over translational
+// and rotational degrees of freedom, power P = F.v + tau.omega; or damped dynamics (velocity
+// Verlet with a background drag). Both keep the contact law's own damping.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "jamkit/core/packing.hpp"
+#include "jamkit/core/scene.hpp"
+#include "jamkit/engine/simulation.hpp"
+
+namespace jamkit::engine {
+
+struct RelaxOptions {
+  core::Relaxer method = core::Relaxer::fire;  // path-dependent with friction: part of the physics
+  double tol = 1e-8;             // relative residual; 10x smaller costs roughly a constant number of steps more
+  double dt = 0.0;               // base MD timestep (required > 0; see automatic_dt)
+  double fire_dt_max = 2.5;      // FIRE may grow dt up to this multiple of the base dt
+  double drag = 0.1;             // damped dynamics: background drag per unit mass [1/time]
+  long max_steps = 2000000;      // cap; a relaxation that hits it ends with "max_steps"
+  double unjammed_overlap = 0.0; // max overlap below which the packing counts as unjammed [rbar]
+  const std::atomic<bool>* stop = nullptr;  // when set and true: end with "interrupted"
+
+  void validate() const;
+};
+
+struct RelaxReport {
+  std::string termination;             // "converged", "unjammed", "max_steps", "interrupted"
+  std::int64_t steps = -1;             // MD steps taken
+  std::int64_t rebuilds = -1;          // neighbour-list rebuilds during the relaxation
+  double max_force_residual = core::kNaN;   // max_i |F_i| / <fn> at the end
+  double max_torque_residual = core::kNaN;  // max_i |tau_i| / (r_i <fn>) at the end
+  double mean_fn = core::kNaN;         // <fn> at the end
+  double mean_overlap = core::kNaN;    // <xi_n> at the end
+  double max_overlap = core::kNaN;
+  std::int64_t n_contacts = -1;
+  double wall_s = core::kNaN;
+};
+
+// Timestep from the stiffest contact and the lightest disk: dt = 0.2 / omega_0 with
+// omega_0 = sqrt(k_max / m_min); k_max = kn (linear) or (3/2) kn sqrt(R_max xi_ref) (Hertz,
+// the tangent stiffness at xi_ref = 4 x the target mean overlap). A scene's protocol.dt wins.
+double automatic_dt(const core::Scene& scene, double min_mass, double max_radius);
+
+RelaxReport relax(Simulation& sim, const RelaxOptions& options);
+
+}  // namespace jamkit::engine

@@ -1,0 +1,246 @@
+#include "jamkit/engine/relax.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+#include "jamkit/core/error.hpp"
+
+namespace jamkit::engine {
+
+namespace {
+
+constexpr std::size_t kBlock = 1024;
+// Below this many particles (pairs) a loop runs serially: a parallel region costs more.
+constexpr std::size_t kParallelMin = 4096;  // fixed reduction blocks: thread-count independent sums
+
+// Per-block partial sums of the post-force pass.
+struct Sums {
+  double power = 0.0;    // F.v + tau.omega
+  double v2 = 0.0;       // |v|^2 + (omega r)^2
+  double f2 = 0.0;       // |F|^2 + (tau / r)^2
+  double max_f2 = 0.0;   // max |F_i|^2
+  double max_t2 = 0.0;   // max (tau_i / r_i)^2
+  double kinetic = 0.0;  // sum m v^2 + I omega^2 (twice the kinetic energy)
+};
+
+// The two halves of a velocity-Verlet step, fused with what the relaxer needs.
+// pre: optional FIRE velocity reset / mixing v <- a v + b F, then the first half kick and the
+// drift. post: the second half kick and the block reductions.
+template <bool Rot>
+void pre_step(Simulation& s, double dt, bool reset, double dt_prev, double a, double b, double drag) {
+  const std::size_t n = s.size();
+  double* x = s.x.data();
+  double* y = s.y.data();
+  double* vx = s.vx.data();
+  double* vy = s.vy.data();
+  const double* fx = s.fx.data();
+  const double* fy = s.fy.data();
+  const double* im = s.inv_mass.data();
+  double* th = s.angle.data();
+  double* om = s.omega.data();
+  const double* tq = s.torque.data();
+  const double* ii = s.inv_inertia.data();
+  const double* r = s.radius.data();
+  const double h = 0.5 * dt;
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+  for (std::ptrdiff_t kk = 0; kk < static_cast<std::ptrdiff_t>(n); ++kk) {
+    const auto k = static_cast<std::size_t>(kk);
+    if (reset) {
+      // FIRE 2.0: on uphill motion step back half a step and stop.
+      x[k] -= 0.5 * dt_prev * vx[k];
+      y[k] -= 0.5 * dt_prev * vy[k];
+      vx[k] = 0.0;
+      vy[k] = 0.0;
+      if constexpr (Rot) {
+        th[k] -= 0.5 * dt_prev * om[k];
+        om[k] = 0.0;
+      }
+    } else if (b != 0.0 || a != 1.0) {
+      vx[k] = a * vx[k] + b * fx[k];
+      vy[k] = a * vy[k] + b * fy[k];
+      if constexpr (Rot) om[k] = a * om[k] + b * tq[k] / (r[k] * r[k]);
+    }
+    vx[k] += h * (fx[k] * im[k] - drag * vx[k]);
+    vy[k] += h * (fy[k] * im[k] - drag * vy[k]);
+    x[k] += dt * vx[k];
+    y[k] += dt * vy[k];
+    if constexpr (Rot) {
+      om[k] += h * (tq[k] * ii[k] - drag * om[k]);
+      th[k] += dt * om[k];
+    }
+  }
+}
+
+template <bool Rot>
+Sums post_step(Simulation& s, double dt, double drag, std::vector<Sums>& blocks) {
+  const std::size_t n = s.size();
+  double* vx = s.vx.data();
+  double* vy = s.vy.data();
+  const double* fx = s.fx.data();
+  const double* fy = s.fy.data();
+  const double* im = s.inv_mass.data();
+  double* om = s.omega.data();
+  const double* tq = s.torque.data();
+  const double* ii = s.inv_inertia.data();
+  const double* r = s.radius.data();
+  const double h = 0.5 * dt;
+  const std::size_t nb = (n + kBlock - 1) / kBlock;
+  blocks.resize(nb);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+  for (std::ptrdiff_t b = 0; b < static_cast<std::ptrdiff_t>(nb); ++b) {
+    Sums q;
+    const std::size_t begin = static_cast<std::size_t>(b) * kBlock;
+    const std::size_t end = std::min(n, begin + kBlock);
+    for (std::size_t k = begin; k < end; ++k) {
+      vx[k] += h * (fx[k] * im[k] - drag * vx[k]);
+      vy[k] += h * (fy[k] * im[k] - drag * vy[k]);
+      const double f2 = fx[k] * fx[k] + fy[k] * fy[k];
+      q.power += fx[k] * vx[k] + fy[k] * vy[k];
+      q.v2 += vx[k] * vx[k] + vy[k] * vy[k];
+      q.f2 += f2;
+      q.max_f2 = std::max(q.max_f2, f2);
+      q.kinetic += (vx[k] * vx[k] + vy[k] * vy[k]) / im[k];
+      if constexpr (Rot) {
+        om[k] += h * (tq[k] * ii[k] - drag * om[k]);
+        const double tr = tq[k] / r[k];
+        const double wr = om[k] * r[k];
+        q.power += tq[k] * om[k];
+        q.v2 += wr * wr;
+        q.f2 += tr * tr;
+        q.max_t2 = std::max(q.max_t2, tr * tr);
+        q.kinetic += om[k] * om[k] / ii[k];
+      }
+    }
+    blocks[static_cast<std::size_t>(b)] = q;
+  }
+  Sums t;
+  for (const Sums& q : blocks) {
+    t.power += q.power, t.v2 += q.v2, t.f2 += q.f2, t.kinetic += q.kinetic;
+    t.max_f2 = std::max(t.max_f2, q.max_f2);
+    t.max_t2 = std::max(t.max_t2, q.max_t2);
+  }
+  return t;
+}
+
+// Residuals of the current forces without moving anything (the relaxation's start).
+Sums residual_sums(const Simulation& s) {
+  Sums t;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    t.max_f2 = std::max(t.max_f2, s.fx[k] * s.fx[k] + s.fy[k] * s.fy[k]);
+    if (s.frictional()) {
+      const double tr = s.torque[k] / s.radius[k];
+      t.max_t2 = std::max(t.max_t2, tr * tr);
+    }
+    t.kinetic += (s.vx[k] * s.vx[k] + s.vy[k] * s.vy[k]) / s.inv_mass[k];
+  }
+  return t;
+}
+
+template <bool Rot>
+RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::int64_t rebuilds0 = sim.rebuilds();
+  RelaxReport rep;
+  const bool fire = o.method == core::Relaxer::fire;
+  const double drag = fire ? 0.0 : o.drag;
+  // FIRE parameters (Bitzek 2006; Guenole 2020): N_delay, f_inc, f_dec, alpha_0, f_alpha.
+  constexpr int kDelay = 5;
+  constexpr double kInc = 1.1, kDec = 0.5, kAlpha0 = 0.1, kFAlpha = 0.99;
+  const double dt_max = fire ? o.fire_dt_max * o.dt : o.dt;
+  const double dt_min = 0.02 * o.dt;
+  double dt = o.dt, alpha = kAlpha0;
+  int n_pos = 0;
+  bool reset = false;
+  double dt_prev = dt, a = 1.0, b = 0.0;
+  std::vector<Sums> blocks;
+
+  sim.compute_forces(0.0);
+  Sums q = residual_sums(sim);
+  std::int64_t step = 0;
+  auto finish = [&](const char* why) {
+    const ContactSums& c = sim.sums();
+    rep.termination = why;
+    rep.steps = step;
+    rep.rebuilds = sim.rebuilds() - rebuilds0;
+    rep.mean_fn = c.mean_fn();
+    rep.mean_overlap = c.mean_overlap();
+    rep.max_overlap = c.max_overlap;
+    rep.n_contacts = c.n_contacts;
+    const double fn = c.mean_fn();
+    rep.max_force_residual = fn > 0.0 ? std::sqrt(q.max_f2) / fn : core::kNaN;
+    rep.max_torque_residual = fn > 0.0 ? std::sqrt(q.max_t2) / fn : core::kNaN;
+    rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  };
+  for (;;) {
+    const ContactSums& c = sim.sums();
+    const double fn = c.mean_fn();
+    if (c.n_contacts == 0 || c.max_overlap <= o.unjammed_overlap) {
+      // Unjammed: no forces left to balance. Without contacts, wait for the motion to stop.
+      if (c.n_contacts > 0 || q.kinetic <= 1e-30 * static_cast<double>(sim.size())) return finish("unjammed");
+    } else if (fn > 0.0) {
+      const double lim = o.tol * fn;
+      if (q.max_f2 <= lim * lim && q.max_t2 <= lim * lim) return finish("converged");
+    }
+    if (step >= o.max_steps) return finish("max_steps");
+    if (o.stop && (step & 255) == 0 && o.stop->load(std::memory_order_relaxed)) return finish("interrupted");
+
+    pre_step<Rot>(sim, dt, reset, dt_prev, a, b, drag);
+    sim.maybe_rebuild();
+    sim.compute_forces(dt);
+    q = post_step<Rot>(sim, dt, drag, blocks);
+    ++step;
+    if (!fire) continue;
+    dt_prev = dt;
+    if (q.power > 0.0) {
+      reset = false;
+      a = 1.0 - alpha;
+      b = q.f2 > 0.0 ? alpha * std::sqrt(q.v2 / q.f2) : 0.0;
+      if (++n_pos > kDelay) {
+        dt = std::min(dt * kInc, dt_max);
+        alpha *= kFAlpha;
+      }
+    } else {
+      reset = true;
+      a = 1.0, b = 0.0;
+      n_pos = 0;
+      dt = std::max(dt * kDec, dt_min);
+      alpha = kAlpha0;
+    }
+  }
+}
+
+}  // namespace
+
+void RelaxOptions::validate() const {
+  auto bad = [](const char* field, double v, const char* rule) {
+    throw core::InputError("", 0, field, core::format_value(v), rule);
+  };
+  if (!(tol > 0.0)) bad("tol", tol, "must be > 0");
+  if (!(dt > 0.0) || !std::isfinite(dt)) bad("dt", dt, "must be finite and > 0");
+  if (!(fire_dt_max >= 1.0)) bad("fire_dt_max", fire_dt_max, "must be >= 1");
+  if (!(drag >= 0.0)) bad("drag", drag, "must be >= 0");
+  if (max_steps < 0) bad("max_steps", static_cast<double>(max_steps), "must be >= 0");
+  if (!(unjammed_overlap >= 0.0)) bad("unjammed_overlap", unjammed_overlap, "must be >= 0");
+}
+
+double automatic_dt(const core::Scene& scene, double min_mass, double max_radius) {
+  if (scene.protocol.dt > 0.0) return scene.protocol.dt;
+  const core::ContactParams& c = scene.contact;
+  double k = c.kn * std::max(1.0, c.kt_over_kn);
+  if (c.law == core::ContactLaw::hertz) {
+    const double xi_ref = 4.0 * std::max(scene.protocol.target_mean_overlap, 1e-4);
+    k *= 1.5 * std::sqrt(0.5 * max_radius * xi_ref);
+  }
+  return 0.2 / std::sqrt(k / min_mass);
+}
+
+RelaxReport relax(Simulation& sim, const RelaxOptions& options) {
+  options.validate();
+  return sim.frictional() ? relax_impl<true>(sim, options) : relax_impl<false>(sim, options);
+}
+
+}  // namespace jamkit::engine
