@@ -28,3 +28,7 @@ jamkit_add_tests(jamkit_core_tests
 jamkit_add_tests(jamkit_network_tests
   SOURCES network/test_rattlers.cpp
   LIBS jamkit::network)
+
+jamkit_add_tests(jamkit_engine_tests
+  SOURCES engine/test_contact_laws.cpp
+  LIBS jamkit::engine OpenMP::OpenMP_CXX)

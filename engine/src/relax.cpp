@@ -238,6 +238,30 @@ double automatic_dt(const core::Scene& scene, double min_mass, double max_radius
   return 0.2 / std::sqrt(k / min_mass);
 }
 
+template <bool Rot>
+MdReport md_impl(Simulation& sim, double dt, std::int64_t n_steps) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::int64_t rebuilds0 = sim.rebuilds();
+  std::vector<Sums> blocks;
+  sim.compute_forces(0.0);
+  for (std::int64_t k = 0; k < n_steps; ++k) {
+    pre_step<Rot>(sim, dt, false, dt, 1.0, 0.0, 0.0);
+    sim.maybe_rebuild();
+    sim.compute_forces(dt);
+    post_step<Rot>(sim, dt, 0.0, blocks);
+  }
+  MdReport r;
+  r.steps = n_steps;
+  r.rebuilds = sim.rebuilds() - rebuilds0;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+MdReport run_md(Simulation& sim, double dt, std::int64_t n_steps) {
+  if (!(dt > 0.0)) throw core::InputError("", 0, "dt", core::format_value(dt), "must be > 0");
+  return sim.frictional() ? md_impl<true>(sim, dt, n_steps) : md_impl<false>(sim, dt, n_steps);
+}
+
 RelaxReport relax(Simulation& sim, const RelaxOptions& options) {
   options.validate();
   return sim.frictional() ? relax_impl<true>(sim, options) : relax_impl<false>(sim, options);

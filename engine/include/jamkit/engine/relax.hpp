@@ -56,4 +56,13 @@ double automatic_dt(const core::Scene& scene, double min_mass, double max_radius
 
 RelaxReport relax(Simulation& sim, const RelaxOptions& options);
 
+// Plain velocity-Verlet dynamics (as LAMMPS fix nve/sphere with the disk inertia) under the
+// contact law alone: n_steps steps of dt. Forces are evaluated once before the first step.
+struct MdReport {
+  std::int64_t steps = -1;
+  std::int64_t rebuilds = -1;
+  double wall_s = core::kNaN;
+};
+MdReport run_md(Simulation& sim, double dt, std::int64_t n_steps);
+
 }  // namespace jamkit::engine
