@@ -106,15 +106,17 @@ void pair_forces(Simulation& s, const Law& law, double dt) {
           double h = hx[p] * tx + hy[p] * ty;  // projection into the current tangent line
           h -= law.tangential.kt * sc * wt * dt;
           const double limit = law.tangential.mu * fn;
-          if (std::abs(h) > limit) {
-            h = std::copysign(limit, h);  // sliding: spring truncated, |ft| = mu fn
-            ft = h;
-          } else {
-            ft = h;
-            if constexpr (Law::damped) {
-              ft -= m_eff * law.damping.gamma_t * sc * wt;
-              if (std::abs(ft) > limit) ft = std::copysign(limit, ft);
-            }
+          // Coulomb limit on the total tangential force, as LAMMPS gran/*/history: when
+          // |ft| > mu fn the force is scaled back to mu fn and the spring is reset so that
+          // elastic minus damping gives exactly that force. The force is continuous in the
+          // state, so evaluating the same state twice gives the same force; at rest
+          // (no damping term) it is |kt s_t| = mu fn.
+          double damp = 0.0;
+          if constexpr (Law::damped) damp = m_eff * law.damping.gamma_t * sc * wt;
+          ft = h - damp;
+          if (std::abs(ft) > limit) {
+            ft = std::copysign(limit, ft);
+            h = ft + damp;
           }
           hx[p] = h * tx;
           hy[p] = h * ty;

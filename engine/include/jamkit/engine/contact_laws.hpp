@@ -52,9 +52,10 @@ struct Frictionless {
 // projects likewise, without rescaling). For the linear law scale = 1 and this is exactly
 // F_t = -kt s_t with the spring s_t = integral of w_t dt; for Hertz the stiffness depends on
 // the overlap and the incremental form is what LAMMPS PR #2196 introduced, so unloading at
-// fixed tangential displacement creates no force. Coulomb: |F_t| <= mu fn; when exceeded the
-// spring is truncated to |F_t| = mu fn (sliding) and the tangential damping is dropped, so
-// a sliding contact carries exactly |ft| = mu fn.
+// fixed tangential displacement creates no force. Coulomb (as LAMMPS): the total
+// ft = F_t - m_eff gamma_t scale w_t is capped at |ft| <= mu fn; when capped, the spring is
+// reset to F_t = ft + m_eff gamma_t scale w_t, so a sliding contact carries exactly
+// |ft| = mu fn and at rest |kt s_t| = mu fn. The force is continuous in the state.
 struct CoulombSpring {
   double kt = 0.5;
   double mu = 0.5;
