@@ -30,5 +30,5 @@ jamkit_add_tests(jamkit_network_tests
   LIBS jamkit::network)
 
 jamkit_add_tests(jamkit_engine_tests
-  SOURCES engine/test_contact_laws.cpp engine/test_properties.cpp
+  SOURCES engine/test_contact_laws.cpp engine/test_properties.cpp engine/test_protocol.cpp
   LIBS jamkit::engine OpenMP::OpenMP_CXX)

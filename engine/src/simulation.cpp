@@ -469,6 +469,11 @@ core::Packing Simulation::to_packing() const {
     if (frictional_) {
       const double tx = -dy / d, ty = dx / d;
       c.ft = hx_[p] * tx + hy_[p] * ty;
+      // The loop caps the total force with the total fn; for the elastic parts stored here
+      // (equal at rest up to the residual) the cap is applied with the elastic fn, so a stored
+      // state always satisfies |ft| <= mu fn exactly (mobilization <= 1).
+      const double cap = contact_.friction * c.fn;
+      if (std::abs(c.ft) > cap) c.ft = std::copysign(cap, c.ft);
       c.spring = -c.ft / (kt * sc);
     }
     out.contacts.push_back(c);

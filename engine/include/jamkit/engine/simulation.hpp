@@ -77,7 +77,8 @@ class Simulation {
 
   // The state in original labels: positions wrapped, contacts (xi > 0) in canonical order
   // with the elastic parts of fn and ft, the overlap, branch vector and spring s_t
-  // (linear: -ft/kt; Hertz: -ft/(kt sqrt(xi R_eff))). Does not change the simulation.
+  // (linear: -ft/kt; Hertz: -ft/(kt sqrt(xi R_eff))), with |ft| <= mu fn applied to the
+  // elastic parts. Does not change the simulation.
   core::Packing to_packing() const;
 
   // State, internal order (structure of arrays).

@@ -1,0 +1,214 @@
+// The compression protocol end to end, resume, start files, relaxation criteria.
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <string>
+#include <tuple>
+
+#include <fmt/format.h>
+
+#include "engine_test_util.hpp"
+#include "helpers.hpp"
+#include "jamkit/core/error.hpp"
+#include "jamkit/core/lammps_data.hpp"
+#include "jamkit/core/run_store.hpp"
+#include "jamkit/engine/protocol.hpp"
+
+using namespace jamkit;
+
+namespace {
+
+std::string tiny_scene(double mu = 0.5, const char* law = "linear", double first = 1e-5, const char* relaxer = "fire") {
+  return fmt::format(R"([system]
+n_particles = 64
+seed = 4
+[contact]
+law = "{}"
+friction = {}
+[protocol]
+tol = 1e-8
+first_mean_overlap = {}
+target_mean_overlap = 1e-3
+states_per_decade = 2
+relaxer = "{}"
+)",
+                     law, mu, first, relaxer);
+}
+
+// Relaxation residual recomputed independently from a stored packing: sums of the stored
+// (elastic) contact forces per disk, in the sign convention of SPEC.md.
+std::pair<double, double> residuals(const core::Packing& p) {
+  std::vector<double> fx(p.size(), 0.0), fy(p.size(), 0.0), tq(p.size(), 0.0);
+  double fn_sum = 0.0;
+  for (const auto& c : p.contacts) {
+    const double d = std::hypot(c.branch_x, c.branch_y);
+    const double nx = c.branch_x / d, ny = c.branch_y / d, tx = -ny, ty = nx;
+    const double f_x = -c.fn * nx + c.ft * tx, f_y = -c.fn * ny + c.ft * ty;
+    fx[c.i] += f_x, fy[c.i] += f_y, fx[c.j] -= f_x, fy[c.j] -= f_y;
+    tq[c.i] += c.ft, tq[c.j] += c.ft;  // torque r ft; divided by r below
+    fn_sum += c.fn;
+  }
+  const double mean_fn = fn_sum / static_cast<double>(p.contacts.size());
+  double rf = 0.0, rt = 0.0;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    rf = std::max(rf, std::hypot(fx[k], fy[k]) / mean_fn);
+    rt = std::max(rt, std::abs(tq[k]) / mean_fn);
+  }
+  return {rf, rt};
+}
+
+engine::GenerateReport run(const core::Scene& s, const std::string& path, engine::GenerateOptions o = {}) {
+  core::RunWriter w = core::RunWriter::create(path, s.text, core::Provenance::current(s.system.seed));
+  return engine::generate(s, w, engine::GenerateStart::from_scene(s), o);
+}
+
+}  // namespace
+
+TEST_CASE("generate a tiny scene: relaxed jammed states with increasing mean overlap", "[engine][protocol]") {
+  test::TempDir dir;
+  const auto [mu, law, relaxer] = GENERATE(std::tuple{0.5, "linear", "fire"}, std::tuple{0.0, "linear", "fire"},
+                                            std::tuple{0.5, "hertz", "fire"}, std::tuple{0.5, "linear", "damped"});
+  const core::Scene s = core::parse_scene(tiny_scene(mu, law, 1e-5, relaxer), "tiny.toml");
+  const std::string path = dir.file("run.h5");
+  const engine::GenerateReport r = run(s, path);
+  INFO("mu = " << mu << ", law = " << law << ", relaxer = " << relaxer);
+  CHECK(r.termination == "target_reached");
+  core::RunReader reader(path);
+  REQUIRE(reader.n_states() == static_cast<std::size_t>(engine::expected_states(s)));
+  double prev = 0.0;
+  for (std::size_t k = 0; k < reader.n_states(); ++k) {
+    const core::StoredState st = reader.read_state(k);
+    CHECK(st.info.mean_overlap > prev);
+    prev = st.info.mean_overlap;
+    CHECK(st.info.termination == "converged");
+    CHECK(st.info.max_residual <= s.protocol.tol);
+    // Independent check from the stored contacts (elastic forces: damping vanishes at rest).
+    const auto [rf, rt] = residuals(st.packing);
+    CHECK(rf <= 10.0 * s.protocol.tol);
+    if (mu > 0.0) CHECK(rt <= 10.0 * s.protocol.tol);
+    // Stored states near their grid value: first * 10^(k / spd) within a quarter spacing.
+    const double grid = s.protocol.first_mean_overlap * std::pow(10.0, static_cast<double>(k) / 2.0);
+    CHECK(std::abs(std::log10(st.info.mean_overlap / grid)) <= 0.125 + 1e-9);
+    for (const auto& c : st.packing.contacts) {
+      CHECK(c.i < c.j);
+      CHECK(std::abs(c.ft) <= mu * c.fn * (1.0 + 1e-9));
+    }
+  }
+}
+
+TEST_CASE("a resumed run equals an uninterrupted one", "[engine][protocol]") {
+  test::TempDir dir;
+  const core::Scene s = core::parse_scene(tiny_scene(0.5, "linear", 1e-5), "tiny.toml");
+  const std::string full = dir.file("full.h5"), part = dir.file("part.h5");
+  run(s, full);
+  // Interrupt after the second stored state, then resume from the file alone.
+  std::atomic<bool> stop{false};
+  engine::GenerateOptions o;
+  o.stop = &stop;
+  o.on_state = [&](std::size_t k, const core::Packing&, const core::StateInfo&) {
+    if (k == 1) stop = true;
+  };
+  const engine::GenerateReport r1 = run(s, part, o);
+  CHECK(r1.termination == "interrupted");
+  {
+    core::RunReader reader(part);
+    REQUIRE(reader.n_states() == 2);
+    const core::Scene again = core::parse_scene(reader.scene_text(), part);
+    core::RunWriter w = core::RunWriter::open_existing(part);
+    const engine::GenerateReport r2 =
+        engine::generate(again, w, engine::GenerateStart::resume(reader.read_state(reader.n_states() - 1)), {});
+    CHECK(r2.termination == "target_reached");
+  }
+  core::RunReader a(full), b(part);
+  REQUIRE(a.n_states() == b.n_states());
+  for (std::size_t k = 0; k < a.n_states(); ++k) {
+    const core::StoredState x = a.read_state(k), y = b.read_state(k);
+    CHECK(x.packing.x == y.packing.x);
+    CHECK(x.packing.y == y.packing.y);
+    CHECK(x.packing.angle == y.packing.angle);
+    REQUIRE(x.packing.contacts.size() == y.packing.contacts.size());
+    bool same = true;
+    for (std::size_t q = 0; q < x.packing.contacts.size(); ++q)
+      same = same && x.packing.contacts[q].fn == y.packing.contacts[q].fn &&
+             x.packing.contacts[q].ft == y.packing.contacts[q].ft;
+    CHECK(same);
+    CHECK(x.info.steps == y.info.steps);
+    CHECK(x.info.total_steps == y.info.total_steps);
+    CHECK(x.info.mean_overlap == y.info.mean_overlap);
+  }
+}
+
+TEST_CASE("near-jamming states: relative criteria at mean overlap 1e-6", "[engine][protocol]") {
+  test::TempDir dir;
+  core::Scene s = core::parse_scene(tiny_scene(0.5, "linear", 1e-6), "tiny.toml");
+  s.protocol.target_mean_overlap = 1e-6;
+  const std::string path = dir.file("run.h5");
+  const engine::GenerateReport r = run(s, path);
+  CHECK(r.termination == "target_reached");
+  core::RunReader reader(path);
+  REQUIRE(reader.n_states() == 1);
+  const core::StoredState st = reader.read_state(0);
+  CHECK(st.info.mean_overlap < 2e-6);
+  CHECK(st.info.mean_fn < 2e-6);
+  CHECK(st.info.max_residual <= 1e-8);
+  CHECK(residuals(st.packing).first <= 1e-7);
+}
+
+TEST_CASE("start from a LAMMPS data file (atom_style sphere)", "[engine][protocol]") {
+  test::TempDir dir;
+  // Four disks, ids out of order, one across the boundary via image flags.
+  const std::string data = dir.file("init.data");
+  test::write_text(data, R"(LAMMPS data file
+4 atoms
+1 atom types
+
+-5 15 xlo xhi
+0 20 ylo yhi
+-0.5 0.5 zlo zhi
+
+Atoms # sphere
+
+3 1 2.0 1.0 5.0 5.0 0.0 0 0 0
+1 1 1.6 1.0 -4.0 10.0 0.0 1 0 0
+2 1 2.4 1.0 0.0 0.0 0.0
+4 1 2.2 1.0 10.0 15.0 0.0
+
+Velocities
+
+1 0.1 0.2 0 0 0 0.5
+2 0 0 0 0 0 0
+3 0 0 0 0 0 0
+4 0 0 0 0 0 0
+)");
+  const core::Packing p = core::read_lammps_data(data);
+  REQUIRE(p.size() == 4);
+  CHECK(p.box.lx == 20.0);
+  CHECK(p.box.ly == 20.0);
+  CHECK(p.radius[0] == 0.8);  // id 1 first
+  CHECK(p.x[0] == Approx(21.0 - 20.0));  // -4 + 1 image, shifted by xlo = -5, wrapped
+  CHECK(p.x[1] == Approx(5.0));
+  CHECK(p.vx[0] == 0.1);
+  CHECK(p.omega[0] == 0.5);
+
+  test::write_text(dir.file("bad.data"), "title\n2 atoms\n0 10 xlo xhi\n0 10 ylo yhi\n\nAtoms # sphere\n\n1 1 2.0 1.0 1 1 0\n");
+  CHECK_THROWS_AS(core::read_lammps_data(dir.file("bad.data")), core::InputError);
+  test::write_text(dir.file("nan.data"), "title\n1 atoms\n0 10 xlo xhi\n0 10 ylo yhi\n\nAtoms # sphere\n\n1 1 nan 1.0 1 1 0\n");
+  CHECK_THROWS_AS(core::read_lammps_data(dir.file("nan.data")), core::InputError);
+}
+
+TEST_CASE("random placement: deterministic and without overlaps", "[engine][unit]") {
+  core::Scene s;
+  s.system.n_particles = 500;
+  s.system.initial_packing_fraction = 0.5;
+  const core::Packing a = engine::random_placement(s), b = engine::random_placement(s);
+  CHECK(a.x == b.x);
+  CHECK(a.radius == b.radius);
+  CHECK(a.packing_fraction() == Approx(0.5));
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::size_t j = i + 1; j < a.size(); ++j) {
+      const core::Vec2 d = a.box.minimum_image(a.x[j] - a.x[i], a.y[j] - a.y[i]);
+      REQUIRE(std::hypot(d.x, d.y) >= a.radius[i] + a.radius[j]);
+    }
+}
