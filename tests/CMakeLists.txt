@@ -31,4 +31,5 @@ jamkit_add_tests(jamkit_network_tests
 
 jamkit_add_tests(jamkit_engine_tests
   SOURCES engine/test_contact_laws.cpp engine/test_properties.cpp engine/test_protocol.cpp
+    engine/test_generate_cli.cpp
   LIBS jamkit::engine OpenMP::OpenMP_CXX)

@@ -189,10 +189,15 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
       // Overshoot: undo the step and take a smaller one.
       ++rep.rejected_steps;
       log("rejected");
-      if (jammed)
+      if (jammed) {
         slope = (xi - xi_c) / dphi;
-      else
-        coarse *= 0.5;
+      } else {
+        // phi_J lies in (phi_c, phi_t); with <xi_n> ~ c (phi - phi_J) the step that reaches
+        // the target is about dphi - (xi - target) / c. Trust it only within [1/16, 1/2] of
+        // the failed step.
+        const double c = slope > 0.0 ? slope : 1.0;
+        coarse = std::clamp(dphi - (xi - target) / c, dphi / 16.0, dphi / 2.0);
+      }
       continue;
     }
     const double new_slope = jammed ? (xi - xi_c) / dphi : xi / dphi;
