@@ -1,5 +1,6 @@
 add_executable(jamkit
   main.cpp
+  cmd_bench.cpp
   cmd_generate.cpp
   cmd_info.cpp
   cmd_stubs.cpp

@@ -31,9 +31,5 @@ Runner add_report(CLI::App& app, const GlobalOptions&) {
   return [] { return not_built("report", "reports, issue #7"); };
 }
 
-Runner add_bench(CLI::App& app, const GlobalOptions&) {
-  app.add_subcommand("bench", "Benchmarks against LAMMPS");
-  return [] { return not_built("bench", "the DEM engine, issue #3"); };
-}
 
 }  // namespace jamkit::apps

@@ -1,0 +1,90 @@
+// jamkit bench throughput --lammps-data FILE | --run RUN.h5 [--state k] | --scene S.toml
+//                         [--params data/scenes/throughput.toml] [--steps N] [--threads T]
+//                         [--frictionless]
+// Times N plain MD steps (velocity Verlet + the contact law, as LAMMPS fix nve/sphere with
+// gran/hooke/history) after a short warm-up and prints one JSON object. Contact parameters and
+// dt come from --params (default data/scenes/throughput.toml, the values of the LAMMPS input
+// ../shared/bench/lammps/in.throughput), so the comparison is like for like.
+#include <ctime>
+#include <memory>
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include "commands.hpp"
+#include "jamkit/core/error.hpp"
+#include "jamkit/core/lammps_data.hpp"
+#include "jamkit/core/run_store.hpp"
+#include "jamkit/core/scene.hpp"
+#include "jamkit/engine/protocol.hpp"
+#include "jamkit/engine/relax.hpp"
+
+namespace jamkit::apps {
+
+Runner add_bench(CLI::App& app, const GlobalOptions&) {
+  auto* bench = app.add_subcommand("bench", "Benchmarks against LAMMPS");
+  bench->require_subcommand(1);
+  auto* tp = bench->add_subcommand("throughput", "ns per particle-step of the force loop and integration");
+  struct Opts {
+    std::string lammps_data, run, scene, params = "data/scenes/throughput.toml";
+    int state = -1;
+    long steps = 1000, warmup = 100;
+    int threads = 0;
+    bool frictionless = false;
+  };
+  auto o = std::make_shared<Opts>();
+  tp->add_option("--lammps-data", o->lammps_data, "Packing from a LAMMPS data file (atom_style sphere)")
+      ->check(CLI::ExistingFile);
+  tp->add_option("--run", o->run, "Packing from a jamkit run file")->check(CLI::ExistingFile);
+  tp->add_option("--state", o->state, "State of --run (-1 = last)");
+  tp->add_option("--scene", o->scene, "Packing from a scene's start (start.from or random placement)")
+      ->check(CLI::ExistingFile);
+  tp->add_option("--params", o->params, "Scene whose [contact] and protocol.dt are used");
+  tp->add_option("--steps", o->steps, "Timed MD steps")->check(CLI::PositiveNumber);
+  tp->add_option("--warmup", o->warmup, "Untimed MD steps first")->check(CLI::NonNegativeNumber);
+  tp->add_option("--threads", o->threads, "OpenMP threads (0 = default)")->check(CLI::NonNegativeNumber);
+  tp->add_flag("--frictionless", o->frictionless, "Set mu = 0 (no springs, no rotation): the frictionless loop");
+  return [o] {
+    const int given = !o->lammps_data.empty() + !o->run.empty() + !o->scene.empty();
+    if (given != 1)
+      throw core::InputError("", 0, "--lammps-data / --run / --scene", std::to_string(given) + " given",
+                             "give exactly one packing source");
+    const core::Scene params = core::load_scene(o->params);
+    core::Packing p;
+    if (!o->lammps_data.empty()) {
+      p = core::read_lammps_data(o->lammps_data);
+    } else if (!o->run.empty()) {
+      core::RunReader r(o->run);
+      if (r.n_states() == 0) throw core::InputError(o->run, 0, "states", "0", "the run holds no state");
+      const long k = o->state < 0 ? static_cast<long>(r.n_states()) - 1 : o->state;
+      p = r.read_state(static_cast<std::size_t>(k)).packing;
+    } else {
+      p = engine::GenerateStart::from_scene(core::load_scene(o->scene)).packing;
+    }
+    core::ContactParams c = params.contact;
+    if (o->frictionless) c.friction = 0.0;
+    if (o->threads > 0) omp_set_num_threads(o->threads);
+    engine::Simulation sim(p, c);
+    const double dt = engine::automatic_dt(params, sim.min_mass(), sim.max_radius());
+    engine::run_md(sim, dt, o->warmup);
+    // CPU time next to wall time: on a shared machine the wall time includes waiting for a core.
+    const std::clock_t c0 = std::clock();
+    const engine::MdReport r = engine::run_md(sim, dt, o->steps);
+    const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    sim.compute_forces(0.0);
+    const double n = static_cast<double>(sim.size());
+    const double nc = static_cast<double>(sim.sums().n_contacts);
+    fmt::print(
+        "{{\"ns_per_particle_step\": {:.3f}, \"contacts_per_particle\": {:.4f}, \"coordination\": {:.4f}, "
+        "\"pairs_per_particle\": {:.4f}, \"threads\": {}, \"n_particles\": {}, \"steps\": {}, \"rebuilds\": {}, "
+        "\"wall_s\": {:.4f}, \"cpu_s\": {:.4f}, \"ns_per_particle_step_cpu\": {:.3f}, \"law\": \"{}\", \"friction\": {}, \"dt\": {}, \"kn\": {}, \"kt_over_kn\": {}, "
+        "\"damping_normal\": {}, \"damping_tangential\": {}}}\n",
+        1e9 * r.wall_s / (n * static_cast<double>(r.steps)), nc / n, 2.0 * nc / n,
+        static_cast<double>(sim.n_pairs()) / n, omp_get_max_threads(), sim.size(), r.steps, r.rebuilds, r.wall_s,
+        cpu_s, 1e9 * cpu_s / (n * static_cast<double>(r.steps) * omp_get_max_threads()),
+        core::to_string(c.law), c.friction, dt, c.kn, c.kt_over_kn, c.damping_normal, c.damping_tangential);
+    return 0;
+  };
+}
+
+}  // namespace jamkit::apps
