@@ -179,7 +179,7 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
       log("unjammed");
       // Friction makes phi_J path dependent: a packing can unjam again under compression. Let
       // the step grow back geometrically so the search does not crawl after a small step.
-      coarse = std::min(1.5 * coarse, options.coarse_phi_step);
+      coarse = std::min(1.25 * coarse, options.coarse_phi_step);
       current = std::move(trial);
       phi_c = phi_t;
       jammed = false;
