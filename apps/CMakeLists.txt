@@ -14,14 +14,15 @@ target_link_libraries(jamkit_cli_support PUBLIC jamkit::core jamkit::network
 add_executable(jamkit
   main.cpp
   cmd_analyze.cpp
+  cmd_bench.cpp
+  cmd_generate.cpp
   cmd_info.cpp
   cmd_report.cpp
-  cmd_stubs.cpp
   cmd_rigidity.cpp
   cmd_indeterminacy.cpp
 )
 target_link_libraries(jamkit PRIVATE jamkit::cli_support jamkit::core jamkit::engine
-  jamkit::network jamkit::solvers CLI11::CLI11 fmt::fmt jamkit_warnings)
+  jamkit::network jamkit::solvers CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX jamkit_warnings)
 install(TARGETS jamkit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The report's plotting script: installed to <prefix>/share/jamkit; the binary looks there first

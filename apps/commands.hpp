@@ -28,7 +28,4 @@ Runner add_report(CLI::App& app, const GlobalOptions& g);
 Runner add_bench(CLI::App& app, const GlobalOptions& g);
 Runner add_info(CLI::App& app, const GlobalOptions& g);
 
-// Prints the one line a not-yet-built subcommand gives, and returns exit code 1.
-int not_built(const char* command, const char* issue);
-
 }  // namespace jamkit::apps

@@ -47,3 +47,8 @@ jamkit_add_tests(jamkit_report_tests
   SOURCES report/test_vtk.cpp report/test_report_cli.cpp
   LIBS jamkit::core)
 target_compile_definitions(jamkit_report_tests PRIVATE JAMKIT_BUILD_DIR="${CMAKE_BINARY_DIR}")
+
+jamkit_add_tests(jamkit_engine_tests
+  SOURCES engine/test_contact_laws.cpp engine/test_properties.cpp engine/test_protocol.cpp
+    engine/test_generate_cli.cpp
+  LIBS jamkit::engine OpenMP::OpenMP_CXX)
