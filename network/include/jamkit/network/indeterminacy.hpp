@@ -28,10 +28,8 @@ struct IndeterminacyOptions {
   double friction = core::kNaN; // mu override; NaN: the packing's own (must be known)
   int rattler_min_contacts = -1;  // -1: SPEC.md default for mu
   // Relative distance ||f - f*|| / ||f|| below which the observed state counts as feasible
-  // (f* its nearest admissible state). A relaxed state at tol 1e-8 has |Af|/|f| ~ 1e-9, but the
-  // interior-point QP keeps f* ~1e-6 (relative) inside the Coulomb bounds of fully mobilized
-  // contacts (measured 2e-6 on the default run's last state), so 1e-6 would flag it.
-  double feasibility_tol = 1e-4;
+  // (f* its nearest admissible state); a relaxed state at tol 1e-8 sits near 1e-8.
+  double feasibility_tol = 1e-6;
   bool distance = true;         // solve the QP for the distance of the observed state (one solve)
   // Ipopt: tol is the accuracy of each bound (units of <fn>): 1e-6 is plenty for widths.
   // Warm starts are off: measured on lattices, a warm-started LP took 2-10x the iterations of a
