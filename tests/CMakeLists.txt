@@ -35,6 +35,7 @@ jamkit_add_tests(jamkit_network_tests
     network/test_rigidity.cpp
     network/test_indeterminacy.cpp
     network/test_rigidity_cli.cpp
+    network/test_relaxed_state.cpp
   LIBS jamkit::network jamkit::cli_support)
 
 jamkit_add_tests(jamkit_solvers_tests
