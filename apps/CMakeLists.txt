@@ -1,15 +1,17 @@
 include(GNUInstallDirs)
 
-# What the subcommands share (turning reports into JSON, CSV and histogram groups), as a library
+# What the subcommands share (the input packing options; turning reports into JSON, CSV and
+# histogram groups), as a library
 # so that tests link the same code the command runs.
 add_library(jamkit_cli_support
   analysis_output.cpp
   fit_json.cpp
+  packing_input.cpp
 )
 add_library(jamkit::cli_support ALIAS jamkit_cli_support)
 target_include_directories(jamkit_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(jamkit_cli_support PUBLIC jamkit::core jamkit::network
-  nlohmann_json::nlohmann_json fmt::fmt PRIVATE jamkit_warnings)
+  nlohmann_json::nlohmann_json fmt::fmt CLI11::CLI11 PRIVATE jamkit_warnings)
 
 add_executable(jamkit
   main.cpp

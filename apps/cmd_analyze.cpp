@@ -14,8 +14,8 @@
 
 #include "analysis_output.hpp"
 #include "commands.hpp"
+#include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
-#include "jamkit/core/lammps_dump.hpp"
 #include "jamkit/core/run_store.hpp"
 
 namespace jamkit::apps {
@@ -23,13 +23,8 @@ namespace jamkit::apps {
 namespace {
 
 struct AnalyzeArgs {
-  std::string run;
-  int state = -1;
+  PackingInputArgs in;  // run file + --state, or LAMMPS dumps; --mu
   bool all = false;
-  std::string lammps_atoms, lammps_contacts;
-  std::string contact_columns = core::LammpsContactColumns{}.to_string();
-  double mu = core::kNaN;
-  CLI::Option* mu_option = nullptr;  // to tell `--mu nan` from no --mu
   std::string json, csv, hist;
   bool no_hist = false;
   network::AnalysisOptions opt;
@@ -51,19 +46,8 @@ void check_hist_target(const std::string& path) {
 }
 
 int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
-  const bool lammps = !a.lammps_atoms.empty() || !a.lammps_contacts.empty();
-  if (lammps && !a.run.empty())
-    throw core::InputError("", 0, "run", a.run, "give either a run file or --lammps-atoms/--lammps-contacts, not both");
-  if (!lammps && a.run.empty())
-    throw core::InputError("", 0, "input", "", "give a run file (RUN.h5) or --lammps-atoms A --lammps-contacts C");
-  if (lammps && (a.lammps_atoms.empty() || a.lammps_contacts.empty()))
-    throw core::InputError("", 0, a.lammps_atoms.empty() ? "--lammps-atoms" : "--lammps-contacts", "",
-                           "both LAMMPS dumps are needed (atoms and contacts)");
-  if (lammps && (a.all || a.state >= 0))
-    throw core::InputError("", 0, a.all ? "--all" : "--state", "", "applies to run files only");
-  if (a.all && a.state >= 0) throw core::InputError("", 0, "--state", std::to_string(a.state), "not with --all");
-  if (a.mu_option->count() > 0 && !(std::isfinite(a.mu) && a.mu >= 0.0))
-    throw core::InputError("", 0, "--mu", core::format_value(a.mu), "must be finite and >= 0");
+  a.in.validate({{"--all", a.all}});
+  if (a.all && a.in.state >= 0) throw core::InputError("", 0, "--state", std::to_string(a.in.state), "not with --all");
   a.opt.validate();
   if (!a.hist.empty() && !a.no_hist) check_hist_target(a.hist);
   const bool quiet = g.quiet, verbose = g.verbose;
@@ -72,18 +56,16 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
   std::map<std::string, core::NamedArrays> groups;
   std::string source;
 
-  if (lammps) {
-    const auto columns = core::LammpsContactColumns::parse(a.contact_columns, "--contact-columns");
-    core::LammpsImport imp = core::read_lammps_dumps(a.lammps_atoms, a.lammps_contacts, columns);
-    source = a.lammps_contacts;
-    if (std::isnan(a.mu))
-      throw core::InputError(a.lammps_contacts, 0, "friction", "",
-                             "LAMMPS dumps do not record mu: give --mu (0 for frictionless)");
+  if (a.in.lammps()) {
+    const LammpsInput in = read_lammps_input(a.in);
+    const core::LammpsImport& imp = in.imp;
+    const core::LammpsContactColumns& columns = in.columns;
+    source = a.in.lammps_contacts;
     network::AnalysisOptions opt = a.opt;
-    opt.friction = resolve_friction(a.mu, imp.packing, "", source);
+    opt.friction = resolve_friction(a.in.mu, imp.packing, "", source);
     const auto r = network::analyze(imp.packing, opt);
     auto j = state_json(r, source, -1);
-    j["lammps_atoms"] = a.lammps_atoms;
+    j["lammps_atoms"] = a.in.lammps_atoms;
     j["lammps_timestep"] = imp.timestep;
     j["lammps_contact_columns"] = columns.to_string();
     j["lammps_contact_rows"] = imp.n_contact_rows;
@@ -94,20 +76,20 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
     objects.push_back(std::move(j));
     if (!a.hist.empty() && !a.no_hist) groups = histogram_groups(r, histogram_base(-1));
   } else {
-    core::RunReader reader(a.run);
-    source = a.run;
-    if (reader.n_states() == 0) throw core::InputError(a.run, 0, "states", "0", "the run holds no state");
+    core::RunReader reader(a.in.run);
+    source = a.in.run;
+    if (reader.n_states() == 0) throw core::InputError(a.in.run, 0, "states", "0", "the run holds no state");
     std::vector<std::size_t> states;
     if (a.all) {
       for (std::size_t k = 0; k < reader.n_states(); ++k) states.push_back(k);
     } else {
-      const std::size_t k = a.state >= 0 ? static_cast<std::size_t>(a.state) : reader.n_states() - 1;
+      const std::size_t k = a.in.state >= 0 ? static_cast<std::size_t>(a.in.state) : reader.n_states() - 1;
       states.push_back(k);  // read_state names the valid range when k is out of it
     }
-    auto res = analyze_run(reader, states, a.opt, a.mu, !a.no_hist, g.verbosity(),
+    auto res = analyze_run(reader, states, a.opt, a.in.mu, !a.no_hist, g.verbosity(),
                            [&](std::size_t k, const network::AnalysisReport& r) {
                              if (!quiet && !a.all)
-                               fmt::print("{}", summary_text(r, fmt::format("{} state {}", a.run, k), verbose));
+                               fmt::print("{}", summary_text(r, fmt::format("{} state {}", a.in.run, k), verbose));
                            });
     objects = std::move(res.states);
     groups = std::move(res.groups);
@@ -120,7 +102,7 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
   }
   if (!a.csv.empty()) write_text_file(a.csv, csv_table(objects), "--csv");
   if (!groups.empty()) {
-    const std::string target = a.hist.empty() ? a.run : a.hist;
+    const std::string target = a.hist.empty() ? a.in.run : a.hist;
     try {
       core::write_named_arrays(target, groups);
     } catch (const std::runtime_error& e) {
@@ -140,15 +122,8 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
 Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
   auto* cmd = app.add_subcommand("analyze", "Analyse the contact network of a packing");
   auto a = std::make_shared<AnalyzeArgs>();
-  cmd->add_option("run", a->run, "jamkit run file (HDF5)");
-  cmd->add_option("--state", a->state, "State to analyse (default: the last one)")->check(CLI::NonNegativeNumber);
+  add_packing_input_options(*cmd, a->in);
   cmd->add_flag("--all", a->all, "Analyse every state of the run: one table against <xi_n>");
-  cmd->add_option("--lammps-atoms", a->lammps_atoms, "LAMMPS atom dump (dump custom: id x y radius ...)");
-  cmd->add_option("--lammps-contacts", a->lammps_contacts, "LAMMPS local dump of the contacts");
-  cmd->add_option("--contact-columns", a->contact_columns,
-                  "Roles of the local dump's columns, comma separated (id1 id2 dist fn fnx fny ftx fty ftmag skip)")
-      ->capture_default_str();
-  a->mu_option = cmd->add_option("--mu", a->mu, "Friction coefficient (sets or overrides the file's; 0 = frictionless)");
   cmd->add_option("--json", a->json, "Write the results as JSON");
   cmd->add_option("--csv", a->csv, "Write the results as CSV (one row per state)");
   cmd->add_option("--hist", a->hist, "HDF5 file for the histograms (default for a run file: the run file)");

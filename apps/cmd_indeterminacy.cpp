@@ -1,5 +1,8 @@
-// jamkit indeterminacy RUN.h5 --state K --contacts M — admissible ranges of fn for a seeded
-// sample of contacts, as LPs solved with Ipopt (network::analyze_indeterminacy).
+// jamkit indeterminacy — admissible ranges of fn for a seeded sample of contacts of a stored
+// state or a LAMMPS snapshot, as LPs solved with Ipopt (network::analyze_indeterminacy).
+//
+//   jamkit indeterminacy run.h5 --state 3 --contacts 100
+//   jamkit indeterminacy --lammps-atoms atoms.dump --lammps-contacts contacts.dump --mu 0.5 --contacts 3
 #include <cmath>
 #include <fstream>
 
@@ -7,8 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
-#include "jamkit/core/run_store.hpp"
 #include "jamkit/network/indeterminacy.hpp"
 
 namespace jamkit::apps {
@@ -19,40 +22,32 @@ nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : 
 Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
   auto* cmd = app.add_subcommand("indeterminacy", "Admissible force ranges of sampled contacts (Ipopt)");
   struct Opts {
-    std::string run, json;
-    long state = -1;
+    PackingInputArgs in;  // run file + --state, or LAMMPS dumps; --mu
+    std::string json;
     std::int64_t contacts = 100;
     std::uint64_t seed = 1;
-    double mu = core::kNaN, tol = 1e-7;
+    double tol = 1e-7;
     bool warm_start = false;
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("run", o->run, "Run file (HDF5)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--state", o->state, "State index (default: the last)");
+  add_packing_input_options(*cmd, o->in);
   cmd->add_option("--contacts", o->contacts, "Contacts to sample (-1: all; two LPs each)");
   cmd->add_option("--seed", o->seed, "Seed of the contact sample");
   cmd->add_option("--tol", o->tol, "Ipopt tolerance (units of <fn>)");
-  cmd->add_option("--mu", o->mu, "Friction coefficient (overrides the run's)");
   cmd->add_flag("--warm-start", o->warm_start, "Start each LP from the previous solution (default: from the observed state)");
   cmd->add_option("--json", o->json, "Write the full report, one entry per contact, as JSON");
   return [o, &g] {
-    core::RunReader reader(o->run);
-    if (reader.n_states() == 0) throw core::InputError(o->run, 0, "states", "0", "the run holds no state");
-    const long k = o->state < 0 ? static_cast<long>(reader.n_states()) - 1 : o->state;
-    if (k >= static_cast<long>(reader.n_states()))
-      throw core::InputError(o->run, 0, "--state", std::to_string(k),
-                             fmt::format("must be < {} (states stored)", reader.n_states()));
-    const core::StoredState s = reader.read_state(static_cast<std::size_t>(k));
-    core::validate_packing(s.packing, o->run);
+    o->in.validate();
+    const PackingInput s = read_packing_input(o->in);
     network::IndeterminacyOptions opt;
     opt.contacts = o->contacts;
     opt.seed = o->seed;
-    opt.friction = o->mu;
+    opt.friction = o->in.mu;
     opt.optimizer.tol = o->tol;
     opt.optimizer.warm_start = o->warm_start;
     opt.optimizer.verbose = g.verbose;
     if (std::isnan(opt.friction) && std::isnan(s.packing.friction))
-      throw core::InputError(o->run, 0, "friction", "nan", "not recorded in the run: give --mu");
+      throw core::InputError(s.source, 0, "friction", "nan", "not recorded in the run: give --mu");
     try {
       opt.validate();
     } catch (const core::InputError& e) {  // name the flag the user typed
@@ -65,7 +60,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
         network::analyze_indeterminacy(s.packing, opt, [&bar](std::size_t done, std::size_t) { bar.update(done); });
     bar.finish(fmt::format("{} contacts", r.n_sampled));
     if (g.verbosity() != core::Verbosity::quiet) {
-      fmt::print("{} state {}: N' = {}, Nc = {}, mu = {}, {} contacts sampled (seed {}), {} failed\n", o->run, k,
+      fmt::print("{}: N' = {}, Nc = {}, mu = {}, {} contacts sampled (seed {}), {} failed\n", s.title,
                  r.n_nonrattlers, r.n_contacts, r.friction, r.n_sampled, r.seed, r.n_failed);
       fmt::print("observed state: |Af|/|f| = {:.2e}, Coulomb excess {:.2e}, distance {:.2e} ({}): {}\n",
                  r.observed_residual, r.observed_coulomb_excess, r.observed_distance, r.distance_status,
@@ -90,7 +85,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
                           {"iterations_min", c.iterations_min}, {"iterations_max", c.iterations_max},
                           {"seconds", number(c.seconds)}});
       nlohmann::json j = {
-          {"source", o->run}, {"state", k}, {"n_particles", r.n_particles}, {"n_nonrattlers", r.n_nonrattlers},
+          {"n_particles", r.n_particles}, {"n_nonrattlers", r.n_nonrattlers},
           {"n_contacts", r.n_contacts}, {"friction", number(r.friction)}, {"mean_fn", number(r.mean_fn)},
           {"rattler_rule", r.rattler_rule}, {"n_variables", r.n_variables}, {"n_equalities", r.n_equalities},
           {"n_dropped_equalities", r.n_dropped_equalities}, {"n_inequalities", r.n_inequalities},
@@ -106,6 +101,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
           {"warm_start", r.warm_start}, {"build_s", number(r.build_s)}, {"distance_s", number(r.distance_s)},
           {"ranges_s", number(r.ranges_s)}, {"mean_range_s", number(r.mean_range_s)}, {"total_s", number(r.total_s)},
           {"total_iterations", r.total_iterations}, {"ranges", ranges}};
+      j.update(input_json(s));  // source, state, and the LAMMPS dump names
       std::ofstream(o->json) << j.dump(2) << "\n";
     }
     if (r.n_failed > 0) {

@@ -1,5 +1,8 @@
-// jamkit rigidity RUN.h5 --state K — rank of the equilibrium matrix, degree of force
-// indeterminacy and floppy modes of a stored state (network::analyze_rigidity).
+// jamkit rigidity — rank of the equilibrium matrix, degree of force indeterminacy and floppy
+// modes of a stored state or a LAMMPS snapshot (network::analyze_rigidity; docs/rigidity.md).
+//
+//   jamkit rigidity run.h5 --state 3 --json r.json
+//   jamkit rigidity --lammps-atoms atoms.dump --lammps-contacts contacts.dump --mu 0.5
 #include <cmath>
 #include <fstream>
 
@@ -7,8 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
-#include "jamkit/core/run_store.hpp"
 #include "jamkit/network/rigidity.hpp"
 
 namespace jamkit::apps {
@@ -31,30 +34,22 @@ nlohmann::json to_json(const network::VariantReport& v) {
 Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
   auto* cmd = app.add_subcommand("rigidity", "Rank of the equilibrium matrix and degree of force indeterminacy");
   struct Opts {
-    std::string run, json, backend = "sparse_qr";
-    long state = -1;
-    double mu = core::kNaN, rank_tol = -1.0, mobilized = 0.99;
+    PackingInputArgs in;  // run file + --state, or LAMMPS dumps; --mu
+    std::string json, backend = "sparse_qr";
+    double rank_tol = -1.0, mobilized = 0.99;
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("run", o->run, "Run file (HDF5)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--state", o->state, "State index (default: the last)");
+  add_packing_input_options(*cmd, o->in);
   cmd->add_option("--json", o->json, "Write the full report as JSON to this file");
-  cmd->add_option("--mu", o->mu, "Friction coefficient (overrides the run's)");
   cmd->add_option("--rank-tol", o->rank_tol, "Absolute rank tolerance (default: the backend's)");
   cmd->add_option("--mobilized", o->mobilized, "eta above which a contact is fully mobilized");
   cmd->add_option("--backend", o->backend, "Rank backend: sparse_qr or dense_svd (small systems)")
       ->check(CLI::IsMember({"sparse_qr", "dense_svd"}));
   return [o, &g] {
-    core::RunReader reader(o->run);
-    if (reader.n_states() == 0) throw core::InputError(o->run, 0, "states", "0", "the run holds no state");
-    const long k = o->state < 0 ? static_cast<long>(reader.n_states()) - 1 : o->state;
-    if (k >= static_cast<long>(reader.n_states()))
-      throw core::InputError(o->run, 0, "--state", std::to_string(k),
-                             fmt::format("must be < {} (states stored)", reader.n_states()));
-    const core::StoredState s = reader.read_state(static_cast<std::size_t>(k));
-    core::validate_packing(s.packing, o->run);
+    o->in.validate();
+    const PackingInput s = read_packing_input(o->in);
     network::RigidityOptions opt;
-    opt.friction = o->mu;
+    opt.friction = o->in.mu;
     opt.mobilized_threshold = o->mobilized;
     opt.rank.tolerance = o->rank_tol;
     opt.rank.backend = o->backend == "dense_svd" ? solvers::RankBackend::dense_svd : solvers::RankBackend::sparse_qr;
@@ -67,7 +62,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     }
     const network::RigidityReport r = network::analyze_rigidity(s.packing, opt);
     if (g.verbosity() != core::Verbosity::quiet) {
-      fmt::print("{} state {}: N' = {} ({} rattlers), Nc = {}, z = {:.4f}, z_iso = {:.4f}, dz = {:.4f}\n", o->run, k,
+      fmt::print("{}: N' = {} ({} rattlers), Nc = {}, z = {:.4f}, z_iso = {:.4f}, dz = {:.4f}\n", s.title,
                  r.n_nonrattlers, r.n_rattlers, r.n_contacts, r.z, r.z_iso, r.delta_z);
       fmt::print("{:>13} {:>9} {:>9} {:>9} {:>13} {:>9} {:>10} {:>10} {:>8}\n", "variant", "equations", "unknowns",
                  "rank", "indeterminacy", "floppy", "counting", "|Af|/|f|", "rank_s");
@@ -84,7 +79,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
                    r.rank_backend, r.frictional.tolerance_used, r.frictional.tolerance_rule, r.rattler_rule);
     }
     if (!o->json.empty()) {
-      nlohmann::json j = {{"source", o->run}, {"state", k}, {"n_particles", r.n_particles},
+      nlohmann::json j = {{"n_particles", r.n_particles},
                           {"n_rattlers", r.n_rattlers}, {"n_nonrattlers", r.n_nonrattlers},
                           {"n_contacts", r.n_contacts}, {"n_mobilized", r.n_mobilized}, {"friction", number(r.friction)},
                           {"z", number(r.z)}, {"z_iso", number(r.z_iso)}, {"delta_z", number(r.delta_z)},
@@ -92,6 +87,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
                           {"rank_backend", r.rank_backend}, {"total_s", r.total_s},
                           {"frictional", to_json(r.frictional)}, {"frictionless", to_json(r.frictionless)},
                           {"mobilized", to_json(r.mobilized)}};
+      j.update(input_json(s));  // source, state, and the LAMMPS dump names
       std::ofstream(o->json) << j.dump(2) << "\n";
     }
     for (const auto* v : {&r.frictional, &r.frictionless})

@@ -1,4 +1,4 @@
-// jamkit rigidity / indeterminacy on a run file written with the run store.
+// jamkit rigidity / indeterminacy on a run file written with the run store, and on LAMMPS dumps.
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
@@ -54,4 +54,83 @@ TEST_CASE("jamkit rigidity rejects a state that does not exist", "[cli]") {
   const auto r = test::run_jamkit("rigidity " + run + " --state 5");
   CHECK(r.exit_code == 2);
   CHECK(r.output.find("--state") != std::string::npos);
+}
+
+// The same commands on the LAMMPS fixture (data/lammps, N = 200, mu = 0.5), read as `jamkit
+// analyze` reads it. LAMMPS relaxed it to about 1e-6 relative force balance, so the reported
+// ||Af|| / ||f|| of its own forces must be small; the counts must obey indeterminacy =
+// unknowns - rank with unknowns = 2 Nc (frictional) and Nc (frictionless).
+namespace {
+const std::string kAtoms = std::string(JAMKIT_SOURCE_DIR) + "/data/lammps/atoms.dump";
+const std::string kContacts = std::string(JAMKIT_SOURCE_DIR) + "/data/lammps/contacts.dump";
+const std::string kLammps = " --lammps-atoms " + kAtoms + " --lammps-contacts " + kContacts;
+}  // namespace
+
+TEST_CASE("jamkit rigidity reads the LAMMPS fixture", "[cli]") {
+  test::TempDir dir;
+  const auto r = test::run_jamkit("rigidity" + kLammps + " --mu 0.5 --json " + dir.file("r.json"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("LAMMPS, timestep 12200"));
+  const auto j = nlohmann::json::parse(test::read_text(dir.file("r.json")));
+  CHECK(j["source"] == kContacts);
+  CHECK(j["state"].is_null());
+  CHECK(j["lammps_atoms"] == kAtoms);
+  CHECK(j["lammps_timestep"] == 12200);
+  CHECK(j["friction"] == 0.5);
+  CHECK(j["n_particles"] == 200);
+  const int nc = j["n_contacts"].get<int>(), n_nr = j["n_nonrattlers"].get<int>();
+  CHECK(nc > 0);
+  CHECK(nc <= 346);  // rows of the local dump
+  CHECK(n_nr + j["n_rattlers"].get<int>() == 200);
+  const auto& fr = j["frictional"];
+  CHECK(fr["unknowns"] == 2 * nc);
+  CHECK(fr["equations"] == 3 * n_nr);
+  CHECK(fr["indeterminacy"] == 2 * nc - fr["rank"].get<int>());
+  CHECK(fr["floppy_modes_total"] == 3 * n_nr - fr["rank"].get<int>());
+  CHECK(fr["residual"].get<double>() < 1e-4);
+  const auto& fl = j["frictionless"];
+  CHECK(fl["unknowns"] == nc);
+  CHECK(fl["indeterminacy"] == nc - fl["rank"].get<int>());
+  CHECK(j["z"].get<double>() == Approx(2.0 * nc / n_nr));
+  // Maxwell-Calladine: self-stresses minus floppy motions = unknowns - equations, for any rank.
+  CHECK(fr["indeterminacy"].get<int>() - fr["floppy_modes_total"].get<int>() == 2 * nc - 3 * n_nr);
+}
+
+TEST_CASE("jamkit indeterminacy reads the LAMMPS fixture", "[cli]") {
+  test::TempDir dir;
+  const auto r = test::run_jamkit("indeterminacy" + kLammps + " --mu 0.5 --contacts 3 --json " + dir.file("i.json"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const auto j = nlohmann::json::parse(test::read_text(dir.file("i.json")));
+  CHECK(j["source"] == kContacts);
+  CHECK(j["state"].is_null());
+  CHECK(j["friction"] == 0.5);
+  CHECK(j["n_sampled"] == 3);
+  CHECK(j["n_failed"] == 0);
+  CHECK(j["observed_residual"].get<double>() < 1e-4);
+  for (const auto& c : j["ranges"]) {
+    // The observed force is admissible up to its own imbalance, so it lies in its range; fn >= 0.
+    CHECK(c["relative_min"].get<double>() <= 1.0 + 1e-4);
+    CHECK(c["relative_max"].get<double>() >= 1.0 - 1e-4);
+    CHECK(c["relative_min"].get<double>() >= -1e-6);
+  }
+}
+
+TEST_CASE("jamkit rigidity and indeterminacy reject incomplete LAMMPS input", "[cli]") {
+  for (const std::string cmd : {"rigidity", "indeterminacy --contacts 3"}) {
+    INFO(cmd);
+    auto r = test::run_jamkit(cmd + kLammps);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("give --mu"));
+    r = test::run_jamkit(cmd + " --lammps-atoms /no/such/atoms.dump --lammps-contacts " + kContacts + " --mu 0.5");
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("/no/such/atoms.dump"));
+    r = test::run_jamkit(cmd + " --lammps-atoms " + kAtoms + " --mu 0.5");
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("both LAMMPS dumps"));
+    r = test::run_jamkit(cmd + kLammps + " --mu 0.5 --state 0");
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("run files only"));
+  }
 }
