@@ -61,7 +61,9 @@ GenerateStart GenerateStart::resume(const core::StoredState& last) {
 std::int64_t expected_states(const core::Scene& scene) {
   const auto& pr = scene.protocol;
   const double decades = std::log10(pr.target_mean_overlap / pr.first_mean_overlap);
-  return static_cast<std::int64_t>(std::floor(decades * pr.states_per_decade + 1e-9)) + 1;
+  // SPEC.md (Protocol 4): states are stored until <xi_n> exceeds the target, so the last grid
+  // value is the first at or beyond it (ceil), not the last below it.
+  return static_cast<std::int64_t>(std::ceil(decades * pr.states_per_decade - 1e-9)) + 1;
 }
 
 GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, GenerateStart start,
