@@ -12,7 +12,7 @@ endif()
 
 option(JAMKIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(JAMKIT_BUILD_TESTS "Build the Catch2 test suite" ON)
-option(JAMKIT_NATIVE "Tune for the build machine (-march=native)" OFF)
+option(JAMKIT_NATIVE "Tune for the build machine (-march=native): the suite builds and runs on one machine" ON)
 
 include(cmake/Dependencies.cmake)
 include(cmake/Warnings.cmake)

@@ -2,6 +2,10 @@
 add_library(jamkit_warnings INTERFACE)
 target_compile_options(jamkit_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast)
+# No contraction of a*b+c into fused multiply-adds: a vectorised loop body and its scalar
+# remainder then round alike, so results do not depend on how a loop is split (engine).
+# No errno from sqrt (never read): otherwise a loop calling sqrt cannot be vectorised.
+target_compile_options(jamkit_warnings INTERFACE -ffp-contract=off -fno-math-errno)
 if(JAMKIT_NATIVE)
   target_compile_options(jamkit_warnings INTERFACE -march=native)
 endif()

@@ -29,8 +29,9 @@ struct Sums {
 // The two halves of a velocity-Verlet step, fused with what the relaxer needs.
 // pre: optional FIRE velocity reset / mixing v <- a v + b F, then the first half kick and the
 // drift. post: the second half kick and the block reductions.
+// Returns max_k |x_k - x_ref_k|^2 after the drift, for the neighbour-list check.
 template <bool Rot>
-void pre_step(Simulation& s, double dt, bool reset, double dt_prev, double a, double b, double drag) {
+double pre_step(Simulation& s, double dt, bool reset, double dt_prev, double a, double b, double drag) {
   const std::size_t n = s.size();
   double* x = s.x.data();
   double* y = s.y.data();
@@ -44,8 +45,11 @@ void pre_step(Simulation& s, double dt, bool reset, double dt_prev, double a, do
   const double* tq = s.torque.data();
   const double* ii = s.inv_inertia.data();
   const double* r = s.radius.data();
+  const double* xr = s.x_ref();
+  const double* yr = s.y_ref();
   const double h = 0.5 * dt;
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
+  double moved = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : moved) if (n > kParallelMin)
   for (std::ptrdiff_t kk = 0; kk < static_cast<std::ptrdiff_t>(n); ++kk) {
     const auto k = static_cast<std::size_t>(kk);
     if (reset) {
@@ -71,21 +75,27 @@ void pre_step(Simulation& s, double dt, bool reset, double dt_prev, double a, do
       om[k] += h * (tq[k] * ii[k] - drag * om[k]);
       th[k] += dt * om[k];
     }
+    const double ddx = x[k] - xr[k], ddy = y[k] - yr[k];
+    moved = std::max(moved, ddx * ddx + ddy * ddy);
   }
+  return moved;
 }
 
+// Assembles each particle's force and torque from the pair pass (Simulation::force_on), then
+// the second half kick and the block reductions, in one pass over the particles.
 template <bool Rot>
 Sums post_step(Simulation& s, double dt, double drag, std::vector<Sums>& blocks) {
   const std::size_t n = s.size();
   double* vx = s.vx.data();
   double* vy = s.vy.data();
-  const double* fx = s.fx.data();
-  const double* fy = s.fy.data();
+  double* fx = s.fx.data();
+  double* fy = s.fy.data();
   const double* im = s.inv_mass.data();
   double* om = s.omega.data();
-  const double* tq = s.torque.data();
+  double* tq = s.torque.data();
   const double* ii = s.inv_inertia.data();
   const double* r = s.radius.data();
+  const Simulation::ForceParts fp = s.force_parts();
   const double h = 0.5 * dt;
   const std::size_t nb = (n + kBlock - 1) / kBlock;
   blocks.resize(nb);
@@ -95,6 +105,9 @@ Sums post_step(Simulation& s, double dt, double drag, std::vector<Sums>& blocks)
     const std::size_t begin = static_cast<std::size_t>(b) * kBlock;
     const std::size_t end = std::min(n, begin + kBlock);
     for (std::size_t k = begin; k < end; ++k) {
+      fx[k] = fp.ax[k] + fp.ax[n + k];
+      fy[k] = fp.ay[k] + fp.ay[n + k];
+      if constexpr (Rot) tq[k] = r[k] * (fp.at[k] + fp.at[n + k]);
       vx[k] += h * (fx[k] * im[k] - drag * vx[k]);
       vy[k] += h * (fy[k] * im[k] - drag * vy[k]);
       const double f2 = fx[k] * fx[k] + fy[k] * fy[k];
@@ -188,9 +201,8 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
     if (step >= o.max_steps) return finish("max_steps");
     if (o.stop && (step & 255) == 0 && o.stop->load(std::memory_order_relaxed)) return finish("interrupted");
 
-    pre_step<Rot>(sim, dt, reset, dt_prev, a, b, drag);
-    sim.maybe_rebuild();
-    sim.compute_forces(dt);
+    sim.rebuild_if_moved(pre_step<Rot>(sim, dt, reset, dt_prev, a, b, drag));
+    sim.pair_pass(dt);
     q = post_step<Rot>(sim, dt, drag, blocks);
     ++step;
     if (!fire) continue;
@@ -238,16 +250,70 @@ double automatic_dt(const core::Scene& scene, double min_mass, double max_radius
   return 0.2 / std::sqrt(k / min_mass);
 }
 
+// One pass over the particles between two pair passes of plain velocity Verlet: assemble the
+// force, the second half kick of this step, the first half kick and the drift of the next
+// (the two kicks are kept as two additions: the same bits as separate passes).
+template <bool Rot>
+double md_pass(Simulation& s, double dt) {
+  const std::size_t n = s.size();
+  double* __restrict x = s.x.data();
+  double* __restrict y = s.y.data();
+  double* __restrict vx = s.vx.data();
+  double* __restrict vy = s.vy.data();
+  double* __restrict fx = s.fx.data();
+  double* __restrict fy = s.fy.data();
+  const double* __restrict im = s.inv_mass.data();
+  double* __restrict th = s.angle.data();
+  double* __restrict om = s.omega.data();
+  double* __restrict tq = s.torque.data();
+  const double* __restrict ii = s.inv_inertia.data();
+  const double* __restrict r = s.radius.data();
+  const double* __restrict xr = s.x_ref();
+  const double* __restrict yr = s.y_ref();
+  const Simulation::ForceParts fp = s.force_parts();
+  const double* __restrict pax = fp.ax;
+  const double* __restrict pay = fp.ay;
+  const double* __restrict pat = fp.at;
+  const double h = 0.5 * dt;
+  double moved = 0.0;
+#pragma omp parallel for simd schedule(static) reduction(max : moved) if (n > kParallelMin)
+  for (std::ptrdiff_t kk = 0; kk < static_cast<std::ptrdiff_t>(n); ++kk) {
+    const auto k = static_cast<std::size_t>(kk);
+    fx[k] = pax[k] + pax[n + k];
+    fy[k] = pay[k] + pay[n + k];
+    const double ax = fx[k] * im[k], ay = fy[k] * im[k];
+    vx[k] += h * ax;
+    vy[k] += h * ay;
+    vx[k] += h * ax;
+    vy[k] += h * ay;
+    x[k] += dt * vx[k];
+    y[k] += dt * vy[k];
+    if constexpr (Rot) {
+      tq[k] = r[k] * (pat[k] + pat[n + k]);
+      const double al = tq[k] * ii[k];
+      om[k] += h * al;
+      om[k] += h * al;
+      th[k] += dt * om[k];
+    }
+    const double ddx = x[k] - xr[k], ddy = y[k] - yr[k];
+    moved = std::max(moved, ddx * ddx + ddy * ddy);
+  }
+  return moved;
+}
+
 template <bool Rot>
 MdReport md_impl(Simulation& sim, double dt, std::int64_t n_steps) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::int64_t rebuilds0 = sim.rebuilds();
   std::vector<Sums> blocks;
   sim.compute_forces(0.0);
-  for (std::int64_t k = 0; k < n_steps; ++k) {
-    pre_step<Rot>(sim, dt, false, dt, 1.0, 0.0, 0.0);
-    sim.maybe_rebuild();
-    sim.compute_forces(dt);
+  if (n_steps > 0) {
+    double moved = pre_step<Rot>(sim, dt, false, dt, 1.0, 0.0, 0.0);
+    for (std::int64_t k = 0; k < n_steps; ++k) {
+      sim.rebuild_if_moved(moved);
+      sim.pair_pass(dt);
+      if (k + 1 < n_steps) moved = md_pass<Rot>(sim, dt);
+    }
     post_step<Rot>(sim, dt, 0.0, blocks);
   }
   MdReport r;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <numbers>
+#include <type_traits>
 #include <utility>
 
 #include <fmt/format.h>
@@ -15,11 +16,15 @@ namespace jamkit::engine {
 
 namespace {
 
-// Reductions run over fixed blocks of this many pairs (or particles) and the block results
-// are combined serially in block order: the result does not depend on the thread count.
-constexpr std::size_t kBlock = 1024;
 // Below this many particles (pairs) a loop runs serially: a parallel region costs more.
 constexpr std::size_t kParallelMin = 4096;
+
+// Pairs evaluated per vectorised chunk (a multiple of 8, see the lane sums).
+constexpr std::size_t kChunk = 256;
+
+double combine_lanes(const double* acc) {
+  return ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+}
 
 std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
   const auto lo = static_cast<std::uint64_t>(std::min(a, b));
@@ -34,109 +39,157 @@ void SimulationOptions::validate() const {
     throw core::InputError("", 0, "skin", core::format_value(skin), "must be finite and > 0");
 }
 
-// The force loop, one instantiation per composed law. Each pair writes only its own slots
-// (force on i, ft, history), so the loop is parallel without atomics; per-particle sums are
-// gathered afterwards in the fixed incidence order.
+// The force loop, one instantiation per composed law.
+//
+// Pairs are grouped in blocks, one per cell row (particles are sorted along the cell grid, so a
+// row's particles and its pairs are contiguous). A pair of block R joins a particle of row R
+// (its i) to one of row R or of row R+1 (mod rows). Forces are accumulated into two arrays
+// per component: A (contributions from pairs of the particle's own block) and B (from the block
+// of the row below). Each block is processed by one thread in ascending pair order and is the
+// only writer of A on its row and of B on the next row, so blocks run in parallel without
+// atomics and every sum is taken in an order fixed by the pair list alone: the thread count
+// changes no bit. The force on particle k is A_k + B_k (Simulation::force_parts).
+//
+// Within a block, chunks of pairs are evaluated by a branch-free loop that vectorises
+// (gathers of the particle data, masks instead of the contact test): a pair that does not
+// overlap (or sits exactly at touching, xi = 0) evaluates the same arithmetic on a stand-in
+// distance and has its results masked to zero, which also ends its friction history. Built
+// with -ffp-contract=off, the vector body and a scalar remainder give the same bits. The
+// chunk's forces are then added to the accumulators by a scalar loop.
 template <class Law>
 void pair_forces(Simulation& s, const Law& law, double dt) {
-  const std::size_t np = s.pi_.size();
-  const std::size_t nb = (np + kBlock - 1) / kBlock;
-  const double* x = s.x.data();
-  const double* y = s.y.data();
-  const double* vx = s.vx.data();
-  const double* vy = s.vy.data();
-  const double* om = s.omega.data();
-  const double* r = s.radius.data();
-  const double* im = s.inv_mass.data();
-  const std::int32_t* pi = s.pi_.data();
-  const std::int32_t* pj = s.pj_.data();
-  const double* shx = s.shx_.data();
-  const double* shy = s.shy_.data();
-  double* hx = s.hx_.data();
-  double* hy = s.hy_.data();
-  double* pfx = s.pfx_.data();
-  double* pfy = s.pfy_.data();
-  double* pft = s.pft_.data();
+  const std::size_t n = s.size();
+  const std::size_t nblocks = s.block_first_.size() - 1;
+  const double* __restrict x = s.x.data();
+  const double* __restrict y = s.y.data();
+  const double* __restrict vx = s.vx.data();
+  const double* __restrict vy = s.vy.data();
+  const double* __restrict om = s.omega.data();
+  const double* __restrict r = s.radius.data();
+  const double* __restrict im = s.inv_mass.data();
+  const std::int32_t* __restrict pi = s.pi_.data();
+  const std::int32_t* __restrict pj = s.pj_.data();
+  const std::int32_t* __restrict jslot = s.jslot_.data();
+  const double* __restrict shx = s.shx_.data();
+  const double* __restrict shy = s.shy_.data();
+  double* __restrict hx = s.hx_.data();
+  double* __restrict hy = s.hy_.data();
+  double* __restrict ax = s.acc_x_.data();
+  double* __restrict ay = s.acc_y_.data();
+  double* __restrict at = s.acc_t_.data();
+  const std::int32_t* first = s.block_first_.data();
+  const std::int32_t* next_first = s.block_next_first_.data();
+  const std::int32_t* pstart = s.istart_.data();
   double* bfn = s.block_fn_.data();
   double* bov = s.block_ov_.data();
   double* bmax = s.block_max_.data();
   std::int64_t* bnc = s.block_nc_.data();
+  const bool fr = Law::needs_history;
 
-#pragma omp parallel for schedule(static) if (np > kParallelMin)
-  for (std::ptrdiff_t b = 0; b < static_cast<std::ptrdiff_t>(nb); ++b) {
-    double sfn = 0.0, sov = 0.0, mov = 0.0;
-    std::int64_t nc = 0;
-    const std::size_t begin = static_cast<std::size_t>(b) * kBlock;
-    const std::size_t end = std::min(np, begin + kBlock);
-    for (std::size_t p = begin; p < end; ++p) {
-      const std::int32_t i = pi[p], j = pj[p];
-      const double dx = x[j] - x[i] + shx[p];
-      const double dy = y[j] - y[i] + shy[p];
-      const double rs = r[i] + r[j];
-      const double r2 = dx * dx + dy * dy;
-      // Touching exactly (xi = 0) or apart: no force, and a friction history ends.
-      if (r2 >= rs * rs || r2 == 0.0) {
-        pfx[p] = 0.0;
-        pfy[p] = 0.0;
-        if constexpr (Law::needs_history) {
-          pft[p] = 0.0;
-          hx[p] = 0.0;
-          hy[p] = 0.0;
-        }
-        continue;
-      }
-      const double d = std::sqrt(r2);
-      const double inv_d = 1.0 / d;
-      const double nx = dx * inv_d, ny = dy * inv_d;
-      const double xi = rs - d;
-      const double sc = decltype(law.normal)::scale(xi, r[i] * r[j] / rs);
-      double fn = law.normal.elastic(xi, sc);
-      double ft = 0.0;
-      if constexpr (Law::needs_velocity) {
-        const double dvx = vx[j] - vx[i], dvy = vy[j] - vy[i];
-        const double m_eff = 1.0 / (im[i] + im[j]);  // m_i m_j / (m_i + m_j)
-        if constexpr (Law::damped) {
-          const double vn = dvx * nx + dvy * ny;  // > 0: separating
-          fn -= m_eff * law.damping.gamma_n * sc * vn;
-          fn = std::max(fn, 0.0);
-        }
-        if constexpr (Law::needs_history) {
-          const double tx = -ny, ty = nx;
-          const double wt = -(dvx * tx + dvy * ty) + om[i] * r[i] + om[j] * r[j];
-          double h = hx[p] * tx + hy[p] * ty;  // projection into the current tangent line
-          h -= law.tangential.kt * sc * wt * dt;
-          const double limit = law.tangential.mu * fn;
-          // Coulomb limit on the total tangential force, as LAMMPS gran/*/history: when
-          // |ft| > mu fn the force is scaled back to mu fn and the spring is reset so that
-          // elastic minus damping gives exactly that force. The force is continuous in the
-          // state, so evaluating the same state twice gives the same force; at rest
-          // (no damping term) it is |kt s_t| = mu fn.
-          double damp = 0.0;
-          if constexpr (Law::damped) damp = m_eff * law.damping.gamma_t * sc * wt;
-          ft = h - damp;
-          if (std::abs(ft) > limit) {
-            ft = std::copysign(limit, ft);
-            h = ft + damp;
-          }
-          hx[p] = h * tx;
-          hy[p] = h * ty;
-          pft[p] = ft;
-        }
-      }
-      pfx[p] = -fn * nx - ft * ny;  // -fn n + ft t, t = (-n_y, n_x)
-      pfy[p] = -fn * ny + ft * nx;
-      sfn += fn;
-      sov += xi;
-      mov = std::max(mov, xi);
-      ++nc;
+#pragma omp parallel for schedule(static) if (s.pi_.size() > kParallelMin)
+  for (std::ptrdiff_t bb = 0; bb < static_cast<std::ptrdiff_t>(nblocks); ++bb) {
+    const auto b = static_cast<std::size_t>(bb);
+    // This block is the only writer of A on its own row and of B on the next row.
+    for (std::int32_t k = first[b]; k < first[b + 1]; ++k) {
+      ax[k] = 0.0, ay[k] = 0.0;
+      if (fr) at[k] = 0.0;
     }
-    bfn[b] = sfn;
-    bov[b] = sov;
+    for (std::int32_t k = next_first[2 * b]; k < next_first[2 * b + 1]; ++k) {
+      ax[n + k] = 0.0, ay[n + k] = 0.0;
+      if (fr) at[n + k] = 0.0;
+    }
+    // fn and xi per pair go to chunk buffers and are summed in fixed lanes (element e of the
+    // block in lane e % 8): a floating-point reduction in the simd loop would be split into
+    // lanes by where the compiler's vector body starts, i.e. by memory alignment.
+    alignas(64) double cfx[kChunk], cfy[kChunk], cft[kChunk], cfn[kChunk], cxi[kChunk];
+    double lane_fn[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    double lane_xi[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    double mov = 0.0;
+    std::int64_t nc = 0;
+    const auto block_begin = static_cast<std::size_t>(pstart[first[b]]);
+    const auto block_end = static_cast<std::size_t>(pstart[first[b + 1]]);
+    for (std::size_t begin = block_begin; begin < block_end; begin += kChunk) {
+      const std::size_t end = std::min(block_end, begin + kChunk);
+#pragma omp simd reduction(+ : nc) reduction(max : mov)
+      for (std::size_t p = begin; p < end; ++p) {
+        const std::int32_t i = pi[p], j = pj[p];
+        const double dx = x[j] - x[i] + shx[p];
+        const double dy = y[j] - y[i] + shy[p];
+        const double rs = r[i] + r[j];
+        const double r2 = dx * dx + dy * dy;
+        const bool touch = r2 < rs * rs && r2 > 0.0;
+        const double d = std::sqrt(touch ? r2 : rs * rs);  // stand-in when apart: d = rs, xi = 0
+        const double inv_d = 1.0 / d;
+        const double nx = dx * inv_d, ny = dy * inv_d;
+        const double xi = touch ? rs - d : 0.0;
+        const double sc = decltype(law.normal)::scale(xi, r[i] * r[j] / rs);
+        double fn = law.normal.elastic(xi, sc);
+        double ft = 0.0;
+        if constexpr (Law::needs_velocity) {
+          const double dvx = vx[j] - vx[i], dvy = vy[j] - vy[i];
+          const double m_eff = 1.0 / (im[i] + im[j]);  // m_i m_j / (m_i + m_j)
+          if constexpr (Law::damped) {
+            const double vn = dvx * nx + dvy * ny;  // > 0: separating
+            const double fd = fn - m_eff * law.damping.gamma_n * sc * vn;
+            fn = touch && fd > 0.0 ? fd : 0.0;
+          }
+          if constexpr (Law::needs_history) {
+            const double tx = -ny, ty = nx;
+            const double wt = -(dvx * tx + dvy * ty) + om[i] * r[i] + om[j] * r[j];
+            double h = hx[p] * tx + hy[p] * ty;  // projection into the current tangent line
+            h -= law.tangential.kt * sc * wt * dt;
+            const double limit = law.tangential.mu * fn;
+            // Coulomb limit on the total tangential force, as LAMMPS gran/*/history: when
+            // |ft| > mu fn the force is scaled back to mu fn and the spring is reset so that
+            // elastic minus damping gives exactly that force. The force is continuous in the
+            // state, so evaluating the same state twice gives the same force; at rest
+            // (no damping term) it is |kt s_t| = mu fn.
+            double damp = 0.0;
+            if constexpr (Law::damped) damp = m_eff * law.damping.gamma_t * sc * wt;
+            ft = h - damp;
+            const bool slide = std::abs(ft) > limit;
+            ft = slide ? std::copysign(limit, ft) : ft;
+            h = slide ? ft + damp : h;
+            h = touch ? h : 0.0;
+            ft = touch ? ft : 0.0;
+            hx[p] = h * tx;
+            hy[p] = h * ty;
+            cft[p - begin] = ft;
+          }
+        }
+        cfx[p - begin] = -fn * nx - ft * ny;  // force on i: -fn n + ft t, t = (-n_y, n_x)
+        cfy[p - begin] = -fn * ny + ft * nx;
+        cfn[p - begin] = fn;
+        cxi[p - begin] = xi;
+        mov = std::max(mov, xi);
+        nc += touch ? 1 : 0;
+      }
+      for (std::size_t p = begin; p < end; ++p) {
+        const std::size_t e = p - begin;
+        const std::int32_t i = pi[p], js = jslot[p];
+        ax[i] += cfx[e];
+        ay[i] += cfy[e];
+        ax[js] -= cfx[e];  // j receives the opposite force
+        ay[js] -= cfy[e];
+        if constexpr (Law::needs_history) {
+          at[i] += cft[e];  // torque r ft on both disks, same sign
+          at[js] += cft[e];
+        }
+      }
+      // kChunk is a multiple of 8, so lane e % 8 of the chunk is lane (p - block_begin) % 8.
+      const std::size_t m = end - begin;
+      std::size_t e = 0;
+      for (; e + 8 <= m; e += 8)
+        for (std::size_t q = 0; q < 8; ++q) lane_fn[q] += cfn[e + q], lane_xi[q] += cxi[e + q];
+      for (std::size_t q = 0; e + q < m; ++q) lane_fn[q] += cfn[e + q], lane_xi[q] += cxi[e + q];
+    }
+    bfn[b] = combine_lanes(lane_fn);
+    bov[b] = combine_lanes(lane_xi);
     bmax[b] = mov;
     bnc[b] = nc;
   }
   ContactSums sums;
-  for (std::size_t b = 0; b < nb; ++b) {
+  for (std::size_t b = 0; b < nblocks; ++b) {
     sums.sum_fn += bfn[b];
     sums.sum_overlap += bov[b];
     sums.max_overlap = std::max(sums.max_overlap, bmax[b]);
@@ -212,7 +265,7 @@ Simulation::Simulation(const core::Packing& p, const core::ContactParams& contac
       hist.push_back({pair_key(lo, hi), c.ft * tx, c.ft * ty});
     }
   }
-  build_pairs_with(hist);
+  build_pairs(&hist);
 }
 
 double Simulation::packing_fraction() const {
@@ -234,63 +287,45 @@ double Simulation::max_radius() const {
 }
 
 void Simulation::compute_forces(double dt) {
-  kernel_(*this, dt);
-  gather_forces();
+  pair_pass(dt);
+  assemble_forces();
 }
 
-void Simulation::gather_forces() {
+void Simulation::pair_pass(double dt) { kernel_(*this, dt); }
+
+void Simulation::assemble_forces() {
   const std::size_t n = size();
-  const std::int32_t* start = inc_start_.data();
-  const std::int32_t* inc = inc_.data();
-  const double* pfx = pfx_.data();
-  const double* pfy = pfy_.data();
-  const double* pft = pft_.data();
-  const bool fr = frictional_;
+  const double* ax = acc_x_.data();
+  const double* ay = acc_y_.data();
+  const double* at = acc_t_.data();
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
-  for (std::ptrdiff_t k = 0; k < static_cast<std::ptrdiff_t>(n); ++k) {
-    double sx = 0.0, sy = 0.0, st = 0.0;
-    for (std::int32_t e = start[k]; e < start[k + 1]; ++e) {
-      const std::int32_t p = inc[e] >> 1;
-      const double sign = (inc[e] & 1) ? -1.0 : 1.0;  // j receives the opposite force
-      sx += sign * pfx[p];
-      sy += sign * pfy[p];
-      if (fr) st += pft[p];  // torque r ft on both disks, same sign
-    }
-    fx[k] = sx;
-    fy[k] = sy;
-    if (fr) torque[k] = radius[k] * st;
+  for (std::ptrdiff_t kk = 0; kk < static_cast<std::ptrdiff_t>(n); ++kk) {
+    const auto k = static_cast<std::size_t>(kk);
+    fx[k] = ax[k] + ax[n + k];
+    fy[k] = ay[k] + ay[n + k];
+    if (frictional_) torque[k] = radius[k] * (at[k] + at[n + k]);
   }
 }
 
 bool Simulation::maybe_rebuild() {
-  const double lim2 = 0.25 * opt_.skin * opt_.skin;
   const std::size_t n = size();
-  bool need = false;
+  double m = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     const double dx = x[k] - x_ref_[k], dy = y[k] - y_ref_[k];
-    if (dx * dx + dy * dy > lim2) {
-      need = true;
-      break;
-    }
+    m = std::max(m, dx * dx + dy * dy);
   }
-  if (need) rebuild();
-  return need;
+  return rebuild_if_moved(m);
 }
 
-void Simulation::rebuild() {
-  std::vector<KeyedHistory> hist;
-  if (frictional_) {
-    hist.reserve(pi_.size() / 2);
-    for (std::size_t p = 0; p < pi_.size(); ++p) {
-      if (hx_[p] == 0.0 && hy_[p] == 0.0) continue;
-      const double sign = label[pi_[p]] < label[pj_[p]] ? 1.0 : -1.0;
-      hist.push_back({pair_key(label[pi_[p]], label[pj_[p]]), sign * hx_[p], sign * hy_[p]});
-    }
-  }
-  build_pairs_with(hist);
+bool Simulation::rebuild_if_moved(double max_displacement2) {
+  if (!(max_displacement2 > 0.25 * opt_.skin * opt_.skin)) return false;
+  rebuild();
+  return true;
 }
 
-void Simulation::build_pairs_with(std::vector<Simulation::KeyedHistory>& hist) {
+void Simulation::rebuild() { build_pairs(nullptr); }
+
+void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) {
   ++rebuilds_;
   const std::size_t n = size();
   for (std::size_t k = 0; k < n; ++k) {
@@ -303,11 +338,14 @@ void Simulation::build_pairs_with(std::vector<Simulation::KeyedHistory>& hist) {
   const int ncy = static_cast<int>(std::floor(box_.ly / cutoff_cell));
   const bool cells = ncx >= 3 && ncy >= 3;
 
-  // Counting sort of particles by cell (row-major), stable in the current order.
-  std::vector<std::int32_t> order(n);
+  // old_of[k]: the internal index particle k had before this build (for the histories).
+  std::vector<std::int32_t> old_of(n);
+  for (std::size_t k = 0; k < n; ++k) old_of[k] = static_cast<std::int32_t>(k);
   std::vector<std::int32_t> cell_start;
   std::vector<std::int32_t> cell_of(n, 0);
   if (cells) {
+    // Counting sort of the particles by cell (row-major), stable in the current order; then
+    // every per-particle array is permuted so that cells (and rows) are contiguous.
     const double wx = box_.lx / ncx, wy = box_.ly / ncy;
     const std::size_t nc = static_cast<std::size_t>(ncx) * static_cast<std::size_t>(ncy);
     cell_start.assign(nc + 1, 0);
@@ -319,24 +357,30 @@ void Simulation::build_pairs_with(std::vector<Simulation::KeyedHistory>& hist) {
     }
     for (std::size_t c = 0; c < nc; ++c) cell_start[c + 1] += cell_start[c];
     std::vector<std::int32_t> fill(cell_start.begin(), cell_start.end() - 1);
-    for (std::size_t k = 0; k < n; ++k) order[static_cast<std::size_t>(fill[cell_of[k]]++)] = static_cast<std::int32_t>(k);
-  } else {
-    for (std::size_t k = 0; k < n; ++k) order[k] = static_cast<std::int32_t>(k);
-  }
-
-  if (cells && opt_.spatial_sort) {
+    for (std::size_t k = 0; k < n; ++k) old_of[static_cast<std::size_t>(fill[cell_of[k]]++)] = static_cast<std::int32_t>(k);
     auto permute = [&](auto& v) {
       if (v.empty()) return;
-      auto tmp = v;
-      for (std::size_t k = 0; k < n; ++k) v[k] = tmp[static_cast<std::size_t>(order[k])];
+      auto& tmp = [&]() -> auto& {
+        if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::vector<double>>) return scratch_d_;
+        else return scratch_i_;
+      }();
+      tmp.assign(v.begin(), v.end());
+      for (std::size_t k = 0; k < n; ++k) v[k] = tmp[static_cast<std::size_t>(old_of[k])];
     };
     permute(x), permute(y), permute(vx), permute(vy), permute(fx), permute(fy);
     permute(angle), permute(omega), permute(torque);
     permute(radius), permute(inv_mass), permute(inv_inertia), permute(label), permute(cell_of);
-    for (std::size_t k = 0; k < n; ++k) order[k] = static_cast<std::int32_t>(k);
+  }
+
+  // The previous list stays until its histories have been carried over.
+  std::vector<std::int32_t> prev_start, prev_j;
+  std::vector<double> prev_hx, prev_hy;
+  if (frictional_ && hist == nullptr) {
+    prev_start.swap(istart_), prev_j.swap(pj_), prev_hx.swap(hx_), prev_hy.swap(hy_);
   }
 
   pi_.clear(), pj_.clear(), shx_.clear(), shy_.clear();
+  istart_.assign(n + 1, 0);
   auto consider = [&](std::int32_t i, std::int32_t j) {
     const double rawx = x[j] - x[i], rawy = y[j] - y[i];
     const double sx = -box_.lx * std::nearbyint(rawx / box_.lx);
@@ -348,64 +392,90 @@ void Simulation::build_pairs_with(std::vector<Simulation::KeyedHistory>& hist) {
     }
   };
   if (cells) {
-    // Every particle i looks at the 9 cells around its own (distinct since ncx, ncy >= 3)
-    // and keeps partners j > i: each pair once, ordered by i then by stencil position.
-    std::vector<std::int32_t> inv_order(n);
-    for (std::size_t k = 0; k < n; ++k) inv_order[static_cast<std::size_t>(order[k])] = static_cast<std::int32_t>(k);
+    // Particle i (row cy) takes the partners j of its own row with j > i and all partners of
+    // the next row (cy + 1 mod ncy): each pair once (ncy >= 3 makes "next row" one-sided).
     for (std::size_t i = 0; i < n; ++i) {
+      istart_[i] = static_cast<std::int32_t>(pi_.size());
       const int c = cell_of[i];
       const int cx = c % ncx, cy = c / ncx;
-      for (int oy = -1; oy <= 1; ++oy) {
+      for (int oy = 0; oy <= 1; ++oy) {
+        const int qy = (cy + oy) % ncy;
         for (int ox = -1; ox <= 1; ++ox) {
-          const int qx = (cx + ox + ncx) % ncx, qy = (cy + oy + ncy) % ncy;
+          const int qx = (cx + ox + ncx) % ncx;
           const std::size_t q = static_cast<std::size_t>(qy * ncx + qx);
-          for (std::int32_t e = cell_start[q]; e < cell_start[q + 1]; ++e) {
-            const std::int32_t j = order[static_cast<std::size_t>(e)];
-            if (j > static_cast<std::int32_t>(i)) consider(static_cast<std::int32_t>(i), j);
-          }
+          for (std::int32_t j = cell_start[q]; j < cell_start[q + 1]; ++j)
+            if (oy == 1 || j > static_cast<std::int32_t>(i)) consider(static_cast<std::int32_t>(i), j);
         }
       }
     }
   } else {
     // Box narrower than 3 cells: all pairs with the minimum image.
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n; ++i) {
+      istart_[i] = static_cast<std::int32_t>(pi_.size());
       for (std::size_t j = i + 1; j < n; ++j) consider(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j));
+    }
   }
-
   const std::size_t np = pi_.size();
-  pfx_.assign(np, 0.0), pfy_.assign(np, 0.0);
-  pft_.assign(frictional_ ? np : 0, 0.0);
+  istart_[n] = static_cast<std::int32_t>(np);
+
+  // Blocks: one per cell row; the B part of row cy + 1 (mod ncy) is written by row cy's block.
+  block_first_.clear(), block_next_first_.clear();
+  jslot_.resize(np);
+  if (cells) {
+    for (int cy = 0; cy <= ncy; ++cy) block_first_.push_back(cell_start[static_cast<std::size_t>(cy * ncx)]);
+    for (int cy = 0; cy < ncy; ++cy) {
+      const int ny = (cy + 1) % ncy;
+      block_next_first_.push_back(block_first_[static_cast<std::size_t>(ny)]);
+      block_next_first_.push_back(block_first_[static_cast<std::size_t>(ny) + 1]);
+    }
+    for (std::size_t p = 0; p < np; ++p) {
+      const bool next_row = cell_of[pj_[p]] / ncx != cell_of[pi_[p]] / ncx;
+      jslot_[p] = next_row ? static_cast<std::int32_t>(n) + pj_[p] : pj_[p];
+    }
+  } else {
+    block_first_ = {0, static_cast<std::int32_t>(n)};
+    block_next_first_ = {0, 0};
+    std::copy(pj_.begin(), pj_.end(), jslot_.begin());
+  }
+  acc_x_.assign(2 * n, 0.0), acc_y_.assign(2 * n, 0.0);
+  acc_t_.assign(frictional_ ? 2 * n : 0, 0.0);
+
   hx_.assign(frictional_ ? np : 0, 0.0);
   hy_.assign(frictional_ ? np : 0, 0.0);
-  if (frictional_ && !hist.empty()) {
-    std::sort(hist.begin(), hist.end(), [](const KeyedHistory& a, const KeyedHistory& b) { return a.key < b.key; });
+  if (frictional_ && hist != nullptr && !hist->empty()) {
+    // From a packing: histories keyed by labels, oriented as the force on the lower label.
+    std::vector<KeyedHistory> h(*hist);
+    std::sort(h.begin(), h.end(), [](const KeyedHistory& a, const KeyedHistory& b) { return a.key < b.key; });
     for (std::size_t p = 0; p < np; ++p) {
       const std::uint64_t key = pair_key(label[pi_[p]], label[pj_[p]]);
-      auto it = std::lower_bound(hist.begin(), hist.end(), key,
-                                 [](const KeyedHistory& h, std::uint64_t k) { return h.key < k; });
-      if (it == hist.end() || it->key != key) continue;
+      auto it = std::lower_bound(h.begin(), h.end(), key,
+                                 [](const KeyedHistory& e, std::uint64_t k) { return e.key < k; });
+      if (it == h.end() || it->key != key) continue;
       const double sign = label[pi_[p]] < label[pj_[p]] ? 1.0 : -1.0;
       hx_[p] = sign * it->hx;
       hy_[p] = sign * it->hy;
     }
+  } else if (frictional_ && hist == nullptr && !prev_start.empty()) {
+    // From the previous list: the pair sat among the pairs of one of its two particles
+    // (old indices), its history oriented as the force on that particle.
+    for (std::size_t p = 0; p < np; ++p) {
+      const std::int32_t oi = old_of[static_cast<std::size_t>(pi_[p])];
+      const std::int32_t oj = old_of[static_cast<std::size_t>(pj_[p])];
+      auto find = [&](std::int32_t a, std::int32_t b, double sign) {
+        for (std::int32_t q = prev_start[a]; q < prev_start[a + 1]; ++q) {
+          if (prev_j[q] != b) continue;
+          hx_[p] = sign * prev_hx[q];
+          hy_[p] = sign * prev_hy[q];
+          return true;
+        }
+        return false;
+      };
+      if (!find(oi, oj, 1.0)) find(oj, oi, -1.0);
+    }
   }
-  const std::size_t nb = (np + kBlock - 1) / kBlock;
+  const std::size_t nb = block_first_.size() - 1;
   block_fn_.assign(nb, 0.0), block_ov_.assign(nb, 0.0), block_max_.assign(nb, 0.0);
   block_nc_.assign(nb, 0);
-
-  inc_start_.assign(n + 1, 0);
-  for (std::size_t p = 0; p < np; ++p) {
-    ++inc_start_[static_cast<std::size_t>(pi_[p]) + 1];
-    ++inc_start_[static_cast<std::size_t>(pj_[p]) + 1];
-  }
-  for (std::size_t k = 0; k < n; ++k) inc_start_[k + 1] += inc_start_[k];
-  inc_.assign(2 * np, 0);
-  std::vector<std::int32_t> fill(inc_start_.begin(), inc_start_.end() - 1);
-  for (std::size_t p = 0; p < np; ++p) {
-    const auto pp = static_cast<std::int32_t>(p);
-    inc_[static_cast<std::size_t>(fill[static_cast<std::size_t>(pi_[p])]++)] = 2 * pp;
-    inc_[static_cast<std::size_t>(fill[static_cast<std::size_t>(pj_[p])]++)] = 2 * pp + 1;
-  }
   x_ref_ = x;
   y_ref_ = y;
 }

@@ -25,7 +25,6 @@ namespace jamkit::engine {
 
 struct SimulationOptions {
   double skin = 0.3;          // Verlet skin [rbar]: larger = fewer rebuilds but more pairs per step
-  bool spatial_sort = true;   // reorder particles along the cell grid at each rebuild (locality)
 
   void validate() const;
 };
@@ -63,9 +62,25 @@ class Simulation {
   void compute_forces(double dt);
   const ContactSums& sums() const { return sums_; }
 
+  // The two halves of compute_forces, for integrators that fuse the force assembly with their
+  // own pass over the particles (relax.cpp): pair_pass evaluates every pair (springs, contact
+  // sums) and accumulates the forces in two parts per particle; the force on k is
+  // (ax[k] + ax[n + k], ay[k] + ay[n + k]) and its torque r_k (at[k] + at[n + k]), n = size().
+  void pair_pass(double dt);
+  struct ForceParts {
+    const double* ax;
+    const double* ay;
+    const double* at;  // sums of the pairs' ft (empty when frictionless)
+  };
+  ForceParts force_parts() const { return {acc_x_.data(), acc_y_.data(), acc_t_.data()}; }
+
   // Rebuilds the neighbour list if some particle moved more than skin/2 since the last build.
   // Returns true when it rebuilt.
   bool maybe_rebuild();
+  // The same test when the caller already has max_k |x_k - x_ref_k|^2 (from its drift pass).
+  bool rebuild_if_moved(double max_displacement2);
+  const double* x_ref() const { return x_ref_.data(); }
+  const double* y_ref() const { return y_ref_.data(); }
   void rebuild();
   std::int64_t rebuilds() const { return rebuilds_; }
   std::size_t n_pairs() const { return pi_.size(); }
@@ -92,13 +107,15 @@ class Simulation {
   friend void pair_forces(Simulation& s, const Law& law, double dt);
 
   // A tangential history keyed by the labels of its pair (lower << 32 | higher), oriented as
-  // the force on the lower label; carried across rebuilds and reorderings.
+  // the force on the lower label: how a packing's stored springs enter the constructor.
   struct KeyedHistory {
     std::uint64_t key;
     double hx, hy;
   };
-  void build_pairs_with(std::vector<KeyedHistory>& hist);
-  void gather_forces();
+  // Sorts particles along the cell grid (when enabled) and rebuilds the pair list; the
+  // histories come from `hist` (constructor) or from the previous pair list (rebuild).
+  void build_pairs(const std::vector<KeyedHistory>* hist);
+  void assemble_forces();
 
   core::Box box_;
   core::ContactParams contact_;
@@ -106,14 +123,21 @@ class Simulation {
   bool frictional_ = false;
   void (*kernel_)(Simulation&, double) = nullptr;
 
-  // Verlet list (pairs within r_i + r_j + skin at the last build), in internal indices.
+  // Verlet list (pairs within r_i + r_j + skin at the last build), in internal indices,
+  // ordered by i: the pairs of particle i are istart_[i] .. istart_[i+1]). Particles are
+  // sorted along the cell grid at every build; with cells, j is in i's cell row (j > i) or in
+  // the next row (mod rows, so j < i across the periodic boundary).
   std::vector<std::int32_t> pi_, pj_;
+  std::vector<std::int32_t> jslot_;      // where j's share goes: pj (own block) or n + pj (next row)
   std::vector<double> shx_, shy_;        // periodic image shift added to x_j - x_i
   std::vector<double> hx_, hy_;          // tangential elastic force history (frictional only)
-  std::vector<double> pfx_, pfy_, pft_;  // per-pair force on i and tangential force ft
-  // Incidence (CSR): for particle k the entries inc_[inc_start_[k] .. inc_start_[k+1]) are
-  // 2 p + side (side 0: k is the pair's i, 1: its j), summed in this fixed order.
-  std::vector<std::int32_t> inc_start_, inc_;
+  std::vector<double> acc_x_, acc_y_, acc_t_;  // force parts A (0..n) and B (n..2n), see pair_pass
+  // Blocks (one per cell row, or one in all without cells): particles first_[b] .. first_[b+1]);
+  // next_first_[2b], [2b+1]: the particles whose B part block b writes.
+  std::vector<std::int32_t> block_first_, block_next_first_;
+  std::vector<std::int32_t> istart_;
+  std::vector<std::int32_t> scratch_i_;  // rebuild workspace (reused, no allocation per build)
+  std::vector<double> scratch_d_;
   std::vector<double> x_ref_, y_ref_;    // positions at the last build
   std::vector<double> block_fn_, block_ov_, block_max_;
   std::vector<std::int64_t> block_nc_;
