@@ -1,10 +1,14 @@
 // jamkit bench throughput --lammps-data FILE | --run RUN.h5 [--state k] | --scene S.toml
 //                         [--params data/scenes/throughput.toml] [--steps N] [--threads T]
-//                         [--frictionless]
+//                         [--frictionless] [--tile K]
 // Times N plain MD steps (velocity Verlet + the contact law, as LAMMPS fix nve/sphere with
 // gran/hooke/history) after a short warm-up and prints one JSON object. Contact parameters and
 // dt come from --params (default data/scenes/throughput.toml, the values of the LAMMPS input
-// ../shared/bench/lammps/in.throughput), so the comparison is like for like.
+// ../shared/bench/lammps/in.throughput), so the comparison is like for like. --tile K replicates
+// the packing K x K times (its periodic images side by side: the same packing, K^2 N disks) for
+// the large-N scaling and memory figures.
+#include <sys/resource.h>
+
 #include <ctime>
 #include <memory>
 
@@ -21,6 +25,30 @@
 
 namespace jamkit::apps {
 
+namespace {
+
+// K x K periodic images of p side by side: the same packing in a box K times wider and taller.
+// Contacts are dropped (the engine finds them again; tangential springs start at zero).
+core::Packing tile_packing(const core::Packing& p, int k) {
+  core::Packing t;
+  t.box = p.box;
+  t.box.lx *= k;
+  t.box.ly *= k;
+  const std::size_t n = p.size();
+  for (int iy = 0; iy < k; ++iy)
+    for (int ix = 0; ix < k; ++ix)
+      for (std::size_t q = 0; q < n; ++q) {
+        t.x.push_back(p.x[q] + ix * p.box.lx);
+        t.y.push_back(p.y[q] + iy * p.box.ly);
+        t.radius.push_back(p.radius[q]);
+        t.angle.push_back(p.angle.empty() ? 0.0 : p.angle[q]);
+      }
+  t.friction = p.friction;
+  return t;
+}
+
+}  // namespace
+
 Runner add_bench(CLI::App& app, const GlobalOptions&) {
   auto* bench = app.add_subcommand("bench", "Benchmarks against LAMMPS");
   bench->require_subcommand(1);
@@ -31,6 +59,7 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
     long steps = 1000, warmup = 100;
     int threads = 0;
     bool frictionless = false;
+    int tile = 1;
   };
   auto o = std::make_shared<Opts>();
   tp->add_option("--lammps-data", o->lammps_data, "Packing from a LAMMPS data file (atom_style sphere)")
@@ -44,6 +73,8 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
   tp->add_option("--warmup", o->warmup, "Untimed MD steps first")->check(CLI::NonNegativeNumber);
   tp->add_option("--threads", o->threads, "OpenMP threads (0 = default)")->check(CLI::NonNegativeNumber);
   tp->add_flag("--frictionless", o->frictionless, "Set mu = 0 (no springs, no rotation): the frictionless loop");
+  tp->add_option("--tile", o->tile, "Replicate the packing K x K times (periodic images; springs start at 0)")
+      ->check(CLI::Range(1, 100));
   return [o] {
     const int given = !o->lammps_data.empty() + !o->run.empty() + !o->scene.empty();
     if (given != 1)
@@ -61,16 +92,21 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
     } else {
       p = engine::GenerateStart::from_scene(core::load_scene(o->scene)).packing;
     }
+    if (o->tile > 1) p = tile_packing(p, o->tile);
     core::ContactParams c = params.contact;
     if (o->frictionless) c.friction = 0.0;
     if (o->threads > 0) omp_set_num_threads(o->threads);
     engine::Simulation sim(p, c);
+    p = core::Packing{};  // only the simulation's memory from here on
     const double dt = engine::automatic_dt(params, sim.min_mass(), sim.max_radius());
     engine::run_md(sim, dt, o->warmup);
     // CPU time next to wall time: on a shared machine the wall time includes waiting for a core.
     const std::clock_t c0 = std::clock();
     const engine::MdReport r = engine::run_md(sim, dt, o->steps);
     const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    const double max_rss = 1024.0 * static_cast<double>(ru.ru_maxrss);  // Linux: kilobytes
     sim.compute_forces(0.0);
     const double n = static_cast<double>(sim.size());
     const double nc = static_cast<double>(sim.sums().n_contacts);
@@ -78,11 +114,13 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
         "{{\"ns_per_particle_step\": {:.3f}, \"contacts_per_particle\": {:.4f}, \"coordination\": {:.4f}, "
         "\"pairs_per_particle\": {:.4f}, \"threads\": {}, \"n_particles\": {}, \"steps\": {}, \"rebuilds\": {}, "
         "\"wall_s\": {:.4f}, \"cpu_s\": {:.4f}, \"ns_per_particle_step_cpu\": {:.3f}, \"law\": \"{}\", \"friction\": {}, \"dt\": {}, \"kn\": {}, \"kt_over_kn\": {}, "
-        "\"damping_normal\": {}, \"damping_tangential\": {}}}\n",
+        "\"damping_normal\": {}, \"damping_tangential\": {}, \"engine_bytes_per_particle\": {:.1f}, "
+        "\"max_rss_bytes_per_particle\": {:.1f}, \"tile\": {}}}\n",
         1e9 * r.wall_s / (n * static_cast<double>(r.steps)), nc / n, 2.0 * nc / n,
         static_cast<double>(sim.n_pairs()) / n, omp_get_max_threads(), sim.size(), r.steps, r.rebuilds, r.wall_s,
         cpu_s, 1e9 * cpu_s / (n * static_cast<double>(r.steps) * omp_get_max_threads()),
-        core::to_string(c.law), c.friction, dt, c.kn, c.kt_over_kn, c.damping_normal, c.damping_tangential);
+        core::to_string(c.law), c.friction, dt, c.kn, c.kt_over_kn, c.damping_normal, c.damping_tangential,
+        static_cast<double>(sim.memory_bytes()) / n, max_rss / n, o->tile);
     return 0;
   };
 }

@@ -70,8 +70,9 @@ void pair_forces(Simulation& s, const Law& law, double dt) {
   const std::int32_t* __restrict pi = s.pi_.data();
   const std::int32_t* __restrict pj = s.pj_.data();
   const std::int32_t* __restrict jslot = s.jslot_.data();
-  const double* __restrict shx = s.shx_.data();
-  const double* __restrict shy = s.shy_.data();
+  const std::int8_t* __restrict imx = s.imx_.data();
+  const std::int8_t* __restrict imy = s.imy_.data();
+  const double lx = s.box_.lx, ly = s.box_.ly;
   double* __restrict hx = s.hx_.data();
   double* __restrict hy = s.hy_.data();
   double* __restrict ax = s.acc_x_.data();
@@ -113,8 +114,8 @@ void pair_forces(Simulation& s, const Law& law, double dt) {
 #pragma omp simd reduction(+ : nc) reduction(max : mov)
       for (std::size_t p = begin; p < end; ++p) {
         const std::int32_t i = pi[p], j = pj[p];
-        const double dx = x[j] - x[i] + shx[p];
-        const double dy = y[j] - y[i] + shy[p];
+        const double dx = x[j] - x[i] + imx[p] * lx;
+        const double dy = y[j] - y[i] + imy[p] * ly;
         const double rs = r[i] + r[j];
         const double r2 = dx * dx + dy * dy;
         const bool touch = r2 < rs * rs && r2 > 0.0;
@@ -379,16 +380,20 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
     prev_start.swap(istart_), prev_j.swap(pj_), prev_hx.swap(hx_), prev_hy.swap(hy_);
   }
 
-  pi_.clear(), pj_.clear(), shx_.clear(), shy_.clear();
+  // Reserve a little more than the last list held: capacity stays close to the size.
+  const std::size_t expect = pi_.size() + pi_.size() / 16 + 64;
+  pi_.clear(), pj_.clear(), imx_.clear(), imy_.clear();
+  pi_.reserve(expect), pj_.reserve(expect), imx_.reserve(expect), imy_.reserve(expect);
   istart_.assign(n + 1, 0);
   auto consider = [&](std::int32_t i, std::int32_t j) {
     const double rawx = x[j] - x[i], rawy = y[j] - y[i];
-    const double sx = -box_.lx * std::nearbyint(rawx / box_.lx);
-    const double sy = -box_.ly * std::nearbyint(rawy / box_.ly);
-    const double dx = rawx + sx, dy = rawy + sy;
+    // Positions are wrapped here, so the image is -1, 0 or +1 box lengths in each direction.
+    const auto ix = static_cast<std::int8_t>(-std::nearbyint(rawx / box_.lx));
+    const auto iy = static_cast<std::int8_t>(-std::nearbyint(rawy / box_.ly));
+    const double dx = rawx + ix * box_.lx, dy = rawy + iy * box_.ly;
     const double cut = radius[i] + radius[j] + opt_.skin;
     if (dx * dx + dy * dy < cut * cut) {
-      pi_.push_back(i), pj_.push_back(j), shx_.push_back(sx), shy_.push_back(sy);
+      pi_.push_back(i), pj_.push_back(j), imx_.push_back(ix), imy_.push_back(iy);
     }
   };
   if (cells) {
@@ -480,6 +485,18 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
   y_ref_ = y;
 }
 
+std::size_t Simulation::memory_bytes() const {
+  std::size_t b = 0;
+  auto add = [&b](const auto& v) { b += v.capacity() * sizeof(v[0]); };
+  add(x), add(y), add(vx), add(vy), add(fx), add(fy), add(angle), add(omega), add(torque);
+  add(radius), add(inv_mass), add(inv_inertia), add(label);
+  add(pi_), add(pj_), add(jslot_), add(imx_), add(imy_), add(hx_), add(hy_);
+  add(acc_x_), add(acc_y_), add(acc_t_), add(block_first_), add(block_next_first_), add(istart_);
+  add(scratch_i_), add(scratch_d_), add(x_ref_), add(y_ref_);
+  add(block_fn_), add(block_ov_), add(block_max_), add(block_nc_);
+  return b;
+}
+
 void Simulation::compress_to(double phi) {
   const double s = std::sqrt(packing_fraction() / phi);
   box_.lx *= s;
@@ -521,7 +538,7 @@ core::Packing Simulation::to_packing() const {
   const bool hertz = contact_.law == core::ContactLaw::hertz;
   for (std::size_t p = 0; p < pi_.size(); ++p) {
     const std::int32_t i = pi_[p], j = pj_[p];
-    const double dx = x[j] - x[i] + shx_[p], dy = y[j] - y[i] + shy_[p];
+    const double dx = x[j] - x[i] + imx_[p] * box_.lx, dy = y[j] - y[i] + imy_[p] * box_.ly;
     const double rs = radius[i] + radius[j];
     const double r2 = dx * dx + dy * dy;
     if (r2 >= rs * rs || r2 == 0.0) continue;

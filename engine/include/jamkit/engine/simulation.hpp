@@ -84,6 +84,8 @@ class Simulation {
   void rebuild();
   std::int64_t rebuilds() const { return rebuilds_; }
   std::size_t n_pairs() const { return pi_.size(); }
+  // Bytes held by the simulation's arrays (capacities, not sizes), for the memory benchmark.
+  std::size_t memory_bytes() const;
 
   // Affine isotropic compression to packing fraction phi: positions and box scaled by
   // sqrt(phi_old / phi), radii fixed, velocities zeroed, histories kept.
@@ -129,7 +131,7 @@ class Simulation {
   // the next row (mod rows, so j < i across the periodic boundary).
   std::vector<std::int32_t> pi_, pj_;
   std::vector<std::int32_t> jslot_;      // where j's share goes: pj (own block) or n + pj (next row)
-  std::vector<double> shx_, shy_;        // periodic image shift added to x_j - x_i
+  std::vector<std::int8_t> imx_, imy_;   // periodic image of j: x_j - x_i + imx lx (and y)
   std::vector<double> hx_, hy_;          // tangential elastic force history (frictional only)
   std::vector<double> acc_x_, acc_y_, acc_t_;  // force parts A (0..n) and B (n..2n), see pair_pass
   // Blocks (one per cell row, or one in all without cells): particles first_[b] .. first_[b+1]);
