@@ -164,7 +164,13 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     Simulation trial = current;
     const double phi_t = phi_c + dphi;
     trial.compress_to(phi_t);
-    RelaxReport r = relax(trial, ro);
+    const bool tiny_step = dphi <= 1e-12 * phi_c;
+    // A trial clearly past the target window (1.5x its upper edge, judged at a coarse residual)
+    // is rejected without relaxing it to tol: near jamming that relaxation can take 10^5 steps
+    // only to be thrown away. A tiny step is always relaxed fully: it is stored in any case.
+    RelaxOptions rt = ro;
+    if (!tiny_step) rt.overshoot_overlap = 1.5 * target * window;
+    RelaxReport r = relax(trial, rt);
     ++rep.relaxations;
     ++relaxations_total;
     rep.md_steps += r.steps;
@@ -189,8 +195,7 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
       continue;
     }
     const double xi = r.mean_overlap;
-    const bool tiny_step = dphi <= 1e-12 * phi_c;
-    if (xi > target * window && !tiny_step) {
+    if ((r.termination == "overshoot" || xi > target * window) && !tiny_step) {
       // Overshoot: undo the step and take a smaller one.
       ++rep.rejected_steps;
       log("rejected");

@@ -197,6 +197,9 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
     } else if (fn > 0.0) {
       const double lim = o.tol * fn;
       if (q.max_f2 <= lim * lim && q.max_t2 <= lim * lim) return finish("converged");
+      const double coarse = o.overshoot_tol * fn;
+      if (c.mean_overlap() > o.overshoot_overlap && q.max_f2 <= coarse * coarse && q.max_t2 <= coarse * coarse)
+        return finish("overshoot");
     }
     if (step >= o.max_steps) return finish("max_steps");
     if (o.stop && (step & 255) == 0 && o.stop->load(std::memory_order_relaxed)) return finish("interrupted");
@@ -237,6 +240,8 @@ void RelaxOptions::validate() const {
   if (!(drag >= 0.0)) bad("drag", drag, "must be >= 0");
   if (max_steps < 0) bad("max_steps", static_cast<double>(max_steps), "must be >= 0");
   if (!(unjammed_overlap >= 0.0)) bad("unjammed_overlap", unjammed_overlap, "must be >= 0");
+  if (!(overshoot_overlap > 0.0)) bad("overshoot_overlap", overshoot_overlap, "must be > 0");
+  if (!(overshoot_tol > 0.0)) bad("overshoot_tol", overshoot_tol, "must be > 0");
 }
 
 double automatic_dt(const core::Scene& scene, double min_mass, double max_radius) {

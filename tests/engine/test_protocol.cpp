@@ -212,3 +212,30 @@ TEST_CASE("random placement: deterministic and without overlaps", "[engine][unit
       REQUIRE(std::hypot(d.x, d.y) >= a.radius[i] + a.radius[j]);
     }
 }
+
+TEST_CASE("overshoot: a relaxation past the wanted overlap ends at the coarse residual", "[engine][unit]") {
+  // A random placement compressed well past jamming (phi 0.86 > phi_J ~ 0.80 for these disks),
+  // relaxed once to tol and once with an overshoot threshold below its final <xi_n>.
+  core::Scene s = core::parse_scene(tiny_scene(0.5), "tiny.toml");
+  engine::Simulation sim(engine::GenerateStart::from_scene(s).packing, s.contact);
+  sim.compress_to(0.86);
+  engine::RelaxOptions o;
+  o.tol = 1e-8;
+  o.dt = engine::automatic_dt(s, sim.min_mass(), sim.max_radius());
+  engine::Simulation full = sim;
+  const engine::RelaxReport rf = engine::relax(full, o);
+  REQUIRE(rf.termination == "converged");
+  REQUIRE(rf.mean_overlap > 1e-3);
+
+  o.overshoot_overlap = 0.5 * rf.mean_overlap;  // the state ends well above it: an overshoot
+  const engine::RelaxReport ro = engine::relax(sim, o);
+  CHECK(ro.termination == "overshoot");
+  CHECK(ro.max_force_residual <= o.overshoot_tol);
+  CHECK(ro.max_force_residual > o.tol);  // it stopped early, not at tol
+  CHECK(ro.steps < rf.steps);
+  CHECK(ro.mean_overlap == Approx(rf.mean_overlap).epsilon(0.05));  // <xi_n> already close to its end value
+
+  engine::Simulation again = full;  // a threshold above the end value changes nothing
+  o.overshoot_overlap = 2.0 * rf.mean_overlap;
+  CHECK(engine::relax(again, o).termination == "converged");
+}

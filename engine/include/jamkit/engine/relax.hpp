@@ -15,6 +15,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include "jamkit/core/packing.hpp"
@@ -31,13 +32,19 @@ struct RelaxOptions {
   double drag = 0.1;             // damped dynamics: background drag per unit mass [1/time]
   long max_steps = 2000000;      // cap; a relaxation that hits it ends with "max_steps"
   double unjammed_overlap = 0.0; // max overlap below which the packing counts as unjammed [rbar]
+  // Early rejection for the protocol: once the residual is below overshoot_tol (coarse, relative
+  // as tol) and <xi_n> is still above overshoot_overlap, the relaxation ends with "overshoot"
+  // (the state is jammed well beyond where the protocol wants it: relaxing it to tol would be
+  // wasted, and near jamming that can take 10^5 steps). Off by default (infinite).
+  double overshoot_overlap = std::numeric_limits<double>::infinity();
+  double overshoot_tol = 1e-4;
   const std::atomic<bool>* stop = nullptr;  // when set and true: end with "interrupted"
 
   void validate() const;
 };
 
 struct RelaxReport {
-  std::string termination;             // "converged", "unjammed", "max_steps", "interrupted"
+  std::string termination;             // "converged", "unjammed", "overshoot", "max_steps", "interrupted"
   std::int64_t steps = -1;             // MD steps taken
   std::int64_t rebuilds = -1;          // neighbour-list rebuilds during the relaxation
   double max_force_residual = core::kNaN;   // max_i |F_i| / <fn> at the end
