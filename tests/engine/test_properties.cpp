@@ -153,8 +153,9 @@ TEST_CASE("particles crossing the periodic boundary many times", "[engine][prope
 }
 
 TEST_CASE("threaded equals serial bit for bit", "[engine][property]") {
-  // Each pair writes its own slot and per-particle sums run in a fixed incidence order;
-  // reductions use fixed blocks. So the thread count cannot change any bit.
+  // Each cell-row block of pairs is summed by one thread in pair order into accumulators no
+  // other block writes; reductions use fixed blocks. So the thread count cannot change any bit.
+  // 3000 disks give ~7000 pairs: above the threshold where the pair loop runs in parallel.
   core::Packing p = test::overlapping_packing(3000, 0.86, 11);
   test::random_velocities(p, 0.02, 12);
   const core::ContactParams c = test::contact(core::ContactLaw::linear, 0.5, 0.5, 0.25);
