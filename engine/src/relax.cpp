@@ -29,12 +29,13 @@ struct Sums {
 // The two halves of a velocity-Verlet step, fused with what the relaxer needs.
 // pre: optional FIRE velocity reset / mixing v <- a v + b F, then the first half kick and the
 // drift. post: the second half kick and the block reductions.
-// Returns max_k |x_k - x_ref_k|^2 after the drift, for the neighbour-list check.
+// Returns max_k |u_k|^2 (displacement since the last build) after the drift, for the
+// neighbour-list check.
 template <bool Rot>
 double pre_step(Simulation& s, double dt, bool reset, double dt_prev, double a, double b, double drag) {
   const std::size_t n = s.size();
-  double* x = s.x.data();
-  double* y = s.y.data();
+  double* x = s.ux.data();
+  double* y = s.uy.data();
   double* vx = s.vx.data();
   double* vy = s.vy.data();
   const double* fx = s.fx.data();
@@ -45,8 +46,6 @@ double pre_step(Simulation& s, double dt, bool reset, double dt_prev, double a, 
   const double* tq = s.torque.data();
   const double* ii = s.inv_inertia.data();
   const double* r = s.radius.data();
-  const double* xr = s.x_ref();
-  const double* yr = s.y_ref();
   const double h = 0.5 * dt;
   double moved = 0.0;
 #pragma omp parallel for schedule(static) reduction(max : moved) if (n > kParallelMin)
@@ -75,8 +74,7 @@ double pre_step(Simulation& s, double dt, bool reset, double dt_prev, double a, 
       om[k] += h * (tq[k] * ii[k] - drag * om[k]);
       th[k] += dt * om[k];
     }
-    const double ddx = x[k] - xr[k], ddy = y[k] - yr[k];
-    moved = std::max(moved, ddx * ddx + ddy * ddy);
+    moved = std::max(moved, x[k] * x[k] + y[k] * y[k]);
   }
   return moved;
 }
@@ -247,7 +245,10 @@ void RelaxOptions::validate() const {
 double automatic_dt(const core::Scene& scene, double min_mass, double max_radius) {
   if (scene.protocol.dt > 0.0) return scene.protocol.dt;
   const core::ContactParams& c = scene.contact;
-  double k = c.kn * std::max(1.0, c.kt_over_kn);
+  // Rotation is stiffer than translation: a disk (I = m r^2 / 2) turning against a tangential
+  // spring kt has omega^2 = 2 kt / m, so the stiffest mode has k = max(kn, 2 kt). (With
+  // max(kn, kt) FIRE's grown step left Verlet's stability range at kt/kn = 1.)
+  double k = c.kn * std::max(1.0, 2.0 * c.kt_over_kn);
   if (c.law == core::ContactLaw::hertz) {
     const double xi_ref = 4.0 * std::max(scene.protocol.target_mean_overlap, 1e-4);
     k *= 1.5 * std::sqrt(0.5 * max_radius * xi_ref);
@@ -261,8 +262,8 @@ double automatic_dt(const core::Scene& scene, double min_mass, double max_radius
 template <bool Rot>
 double md_pass(Simulation& s, double dt) {
   const std::size_t n = s.size();
-  double* __restrict x = s.x.data();
-  double* __restrict y = s.y.data();
+  double* __restrict x = s.ux.data();
+  double* __restrict y = s.uy.data();
   double* __restrict vx = s.vx.data();
   double* __restrict vy = s.vy.data();
   double* __restrict fx = s.fx.data();
@@ -273,8 +274,6 @@ double md_pass(Simulation& s, double dt) {
   double* __restrict tq = s.torque.data();
   const double* __restrict ii = s.inv_inertia.data();
   const double* __restrict r = s.radius.data();
-  const double* __restrict xr = s.x_ref();
-  const double* __restrict yr = s.y_ref();
   const Simulation::ForceParts fp = s.force_parts();
   const double* __restrict pax = fp.ax;
   const double* __restrict pay = fp.ay;
@@ -300,8 +299,7 @@ double md_pass(Simulation& s, double dt) {
       om[k] += h * al;
       th[k] += dt * om[k];
     }
-    const double ddx = x[k] - xr[k], ddy = y[k] - yr[k];
-    moved = std::max(moved, ddx * ddx + ddy * ddy);
+    moved = std::max(moved, x[k] * x[k] + y[k] * y[k]);
   }
   return moved;
 }

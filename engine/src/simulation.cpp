@@ -60,8 +60,8 @@ template <class Law>
 void pair_forces(Simulation& s, const Law& law, double dt) {
   const std::size_t n = s.size();
   const std::size_t nblocks = s.block_first_.size() - 1;
-  const double* __restrict x = s.x.data();
-  const double* __restrict y = s.y.data();
+  const double* __restrict ux = s.ux.data();
+  const double* __restrict uy = s.uy.data();
   const double* __restrict vx = s.vx.data();
   const double* __restrict vy = s.vy.data();
   const double* __restrict om = s.omega.data();
@@ -70,9 +70,8 @@ void pair_forces(Simulation& s, const Law& law, double dt) {
   const std::int32_t* __restrict pi = s.pi_.data();
   const std::int32_t* __restrict pj = s.pj_.data();
   const std::int32_t* __restrict jslot = s.jslot_.data();
-  const std::int8_t* __restrict imx = s.imx_.data();
-  const std::int8_t* __restrict imy = s.imy_.data();
-  const double lx = s.box_.lx, ly = s.box_.ly;
+  const double* __restrict cx = s.cx_.data();
+  const double* __restrict cy = s.cy_.data();
   double* __restrict hx = s.hx_.data();
   double* __restrict hy = s.hy_.data();
   double* __restrict ax = s.acc_x_.data();
@@ -114,8 +113,8 @@ void pair_forces(Simulation& s, const Law& law, double dt) {
 #pragma omp simd reduction(+ : nc) reduction(max : mov)
       for (std::size_t p = begin; p < end; ++p) {
         const std::int32_t i = pi[p], j = pj[p];
-        const double dx = x[j] - x[i] + imx[p] * lx;
-        const double dy = y[j] - y[i] + imy[p] * ly;
+        const double dx = cx[p] + (ux[j] - ux[i]);
+        const double dy = cy[p] + (uy[j] - uy[i]);
         const double rs = r[i] + r[j];
         const double r2 = dx * dx + dy * dy;
         const bool touch = r2 < rs * rs && r2 > 0.0;
@@ -236,12 +235,13 @@ Simulation::Simulation(const core::Packing& p, const core::ContactParams& contac
   kernel_ = contact.law == core::ContactLaw::hertz ? select_kernel_for<HertzNormal>(frictional_, damped)
                                                    : select_kernel_for<LinearNormal>(frictional_, damped);
   const std::size_t n = p.size();
-  x.resize(n), y.resize(n), radius = p.radius;
+  x0_.resize(n), y0_.resize(n), radius = p.radius;
+  ux.assign(n, 0.0), uy.assign(n, 0.0);
   vx.assign(n, 0.0), vy.assign(n, 0.0), fx.assign(n, 0.0), fy.assign(n, 0.0);
   inv_mass.resize(n), inv_inertia.resize(n), label.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
-    x[k] = core::Box::wrap(p.x[k], box_.lx);
-    y[k] = core::Box::wrap(p.y[k], box_.ly);
+    x0_[k] = core::Box::wrap(p.x[k], box_.lx);
+    y0_[k] = core::Box::wrap(p.y[k], box_.ly);
     const double m = p.mass(k);  // m = r^2, I = m r^2 / 2 (SPEC.md, Units)
     inv_mass[k] = 1.0 / m;
     inv_inertia[k] = 2.0 / (m * radius[k] * radius[k]);
@@ -259,7 +259,7 @@ Simulation::Simulation(const core::Packing& p, const core::ContactParams& contac
     for (const auto& c : p.contacts) {
       if (c.ft == 0.0) continue;
       const std::int32_t lo = std::min(c.i, c.j), hi = std::max(c.i, c.j);
-      const core::Vec2 d = box_.minimum_image(x[hi] - x[lo], y[hi] - y[lo]);
+      const core::Vec2 d = box_.minimum_image(x0_[hi] - x0_[lo], y0_[hi] - y0_[lo]);
       const double len = std::hypot(d.x, d.y);
       if (len == 0.0) continue;
       const double tx = -d.y / len, ty = d.x / len;
@@ -312,8 +312,7 @@ bool Simulation::maybe_rebuild() {
   const std::size_t n = size();
   double m = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
-    const double dx = x[k] - x_ref_[k], dy = y[k] - y_ref_[k];
-    m = std::max(m, dx * dx + dy * dy);
+    m = std::max(m, ux[k] * ux[k] + uy[k] * uy[k]);
   }
   return rebuild_if_moved(m);
 }
@@ -329,9 +328,11 @@ void Simulation::rebuild() { build_pairs(nullptr); }
 void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) {
   ++rebuilds_;
   const std::size_t n = size();
+  // The displacements are folded into the wrapped positions (rounded there once per build).
   for (std::size_t k = 0; k < n; ++k) {
-    x[k] = core::Box::wrap(x[k], box_.lx);
-    y[k] = core::Box::wrap(y[k], box_.ly);
+    x0_[k] = core::Box::wrap(x0_[k] + ux[k], box_.lx);
+    y0_[k] = core::Box::wrap(y0_[k] + uy[k], box_.ly);
+    ux[k] = 0.0, uy[k] = 0.0;
   }
   const double rmax = max_radius();
   const double cutoff_cell = 2.0 * rmax + opt_.skin;
@@ -351,8 +352,8 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
     const std::size_t nc = static_cast<std::size_t>(ncx) * static_cast<std::size_t>(ncy);
     cell_start.assign(nc + 1, 0);
     for (std::size_t k = 0; k < n; ++k) {
-      const int cx = std::min(static_cast<int>(x[k] / wx), ncx - 1);
-      const int cy = std::min(static_cast<int>(y[k] / wy), ncy - 1);
+      const int cx = std::min(static_cast<int>(x0_[k] / wx), ncx - 1);
+      const int cy = std::min(static_cast<int>(y0_[k] / wy), ncy - 1);
       cell_of[k] = cy * ncx + cx;
       ++cell_start[static_cast<std::size_t>(cell_of[k]) + 1];
     }
@@ -368,7 +369,7 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
       tmp.assign(v.begin(), v.end());
       for (std::size_t k = 0; k < n; ++k) v[k] = tmp[static_cast<std::size_t>(old_of[k])];
     };
-    permute(x), permute(y), permute(vx), permute(vy), permute(fx), permute(fy);
+    permute(x0_), permute(y0_), permute(vx), permute(vy), permute(fx), permute(fy);
     permute(angle), permute(omega), permute(torque);
     permute(radius), permute(inv_mass), permute(inv_inertia), permute(label), permute(cell_of);
   }
@@ -382,18 +383,17 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
 
   // Reserve a little more than the last list held: capacity stays close to the size.
   const std::size_t expect = pi_.size() + pi_.size() / 16 + 64;
-  pi_.clear(), pj_.clear(), imx_.clear(), imy_.clear();
-  pi_.reserve(expect), pj_.reserve(expect), imx_.reserve(expect), imy_.reserve(expect);
+  pi_.clear(), pj_.clear(), cx_.clear(), cy_.clear();
+  pi_.reserve(expect), pj_.reserve(expect), cx_.reserve(expect), cy_.reserve(expect);
   istart_.assign(n + 1, 0);
   auto consider = [&](std::int32_t i, std::int32_t j) {
-    const double rawx = x[j] - x[i], rawy = y[j] - y[i];
+    const double rawx = x0_[j] - x0_[i], rawy = y0_[j] - y0_[i];
     // Positions are wrapped here, so the image is -1, 0 or +1 box lengths in each direction.
-    const auto ix = static_cast<std::int8_t>(-std::nearbyint(rawx / box_.lx));
-    const auto iy = static_cast<std::int8_t>(-std::nearbyint(rawy / box_.ly));
-    const double dx = rawx + ix * box_.lx, dy = rawy + iy * box_.ly;
+    const double dx = rawx - box_.lx * std::nearbyint(rawx / box_.lx);
+    const double dy = rawy - box_.ly * std::nearbyint(rawy / box_.ly);
     const double cut = radius[i] + radius[j] + opt_.skin;
     if (dx * dx + dy * dy < cut * cut) {
-      pi_.push_back(i), pj_.push_back(j), imx_.push_back(ix), imy_.push_back(iy);
+      pi_.push_back(i), pj_.push_back(j), cx_.push_back(dx), cy_.push_back(dy);
     }
   };
   if (cells) {
@@ -481,18 +481,16 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
   const std::size_t nb = block_first_.size() - 1;
   block_fn_.assign(nb, 0.0), block_ov_.assign(nb, 0.0), block_max_.assign(nb, 0.0);
   block_nc_.assign(nb, 0);
-  x_ref_ = x;
-  y_ref_ = y;
 }
 
 std::size_t Simulation::memory_bytes() const {
   std::size_t b = 0;
   auto add = [&b](const auto& v) { b += v.capacity() * sizeof(v[0]); };
-  add(x), add(y), add(vx), add(vy), add(fx), add(fy), add(angle), add(omega), add(torque);
+  add(ux), add(uy), add(vx), add(vy), add(fx), add(fy), add(angle), add(omega), add(torque);
   add(radius), add(inv_mass), add(inv_inertia), add(label);
-  add(pi_), add(pj_), add(jslot_), add(imx_), add(imy_), add(hx_), add(hy_);
+  add(pi_), add(pj_), add(jslot_), add(cx_), add(cy_), add(hx_), add(hy_);
   add(acc_x_), add(acc_y_), add(acc_t_), add(block_first_), add(block_next_first_), add(istart_);
-  add(scratch_i_), add(scratch_d_), add(x_ref_), add(y_ref_);
+  add(scratch_i_), add(scratch_d_), add(x0_), add(y0_);
   add(block_fn_), add(block_ov_), add(block_max_), add(block_nc_);
   return b;
 }
@@ -502,8 +500,9 @@ void Simulation::compress_to(double phi) {
   box_.lx *= s;
   box_.ly *= s;
   for (std::size_t k = 0; k < size(); ++k) {
-    x[k] = core::Box::wrap(x[k] * s, box_.lx);
-    y[k] = core::Box::wrap(y[k] * s, box_.ly);
+    x0_[k] = core::Box::wrap((x0_[k] + ux[k]) * s, box_.lx);
+    y0_[k] = core::Box::wrap((y0_[k] + uy[k]) * s, box_.ly);
+    ux[k] = 0.0, uy[k] = 0.0;
   }
   zero_velocities();
   rebuild();
@@ -524,8 +523,8 @@ core::Packing Simulation::to_packing() const {
   if (frictional_) out.omega.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const auto o = static_cast<std::size_t>(label[k]);
-    out.x[o] = core::Box::wrap(x[k], box_.lx);
-    out.y[o] = core::Box::wrap(y[k], box_.ly);
+    out.x[o] = core::Box::wrap(x0_[k] + ux[k], box_.lx);
+    out.y[o] = core::Box::wrap(y0_[k] + uy[k], box_.ly);
     out.radius[o] = radius[k];
     out.vx[o] = vx[k];
     out.vy[o] = vy[k];
@@ -538,7 +537,7 @@ core::Packing Simulation::to_packing() const {
   const bool hertz = contact_.law == core::ContactLaw::hertz;
   for (std::size_t p = 0; p < pi_.size(); ++p) {
     const std::int32_t i = pi_[p], j = pj_[p];
-    const double dx = x[j] - x[i] + imx_[p] * box_.lx, dy = y[j] - y[i] + imy_[p] * box_.ly;
+    const double dx = cx_[p] + (ux[j] - ux[i]), dy = cy_[p] + (uy[j] - uy[i]);
     const double rs = radius[i] + radius[j];
     const double r2 = dx * dx + dy * dy;
     if (r2 >= rs * rs || r2 == 0.0) continue;

@@ -39,7 +39,7 @@ Collision collide(core::ContactParams c, double r, double v0, double dt) {
   for (long step = 0; step < 10000000; ++step) {
     for (std::size_t k = 0; k < 2; ++k) {
       s.vx[k] += 0.5 * dt * s.fx[k] * s.inv_mass[k];
-      s.x[k] += dt * s.vx[k];
+      s.ux[k] += dt * s.vx[k];
     }
     s.maybe_rebuild();
     s.compute_forces(dt);
@@ -132,7 +132,7 @@ TEST_CASE("tangential spring sticks below mu fn and slides at mu fn", "[engine][
       bool slid = false;
       for (int step = 0; step < 300; ++step) {
         s.vy[a] = u;
-        s.y[a] += u * dt;
+        s.uy[a] += u * dt;
         delta += u * dt;
         s.compute_forces(dt);
         const core::Packing out = s.to_packing();
@@ -202,4 +202,27 @@ TEST_CASE("small box falls back to all pairs with the minimum image", "[engine][
   const std::size_t a = internal_index(s, 0);
   CHECK(s.fx[a] == Approx(xi));  // disk 0's neighbour is at -x through the boundary
   CHECK(s.sums().n_contacts == 1);
+}
+
+TEST_CASE("displacements far smaller than the ulp of the box coordinate are resolved", "[engine][unit]") {
+  // Two disks at x ~ 900 in a 1000 x 1000 box: ulp(900) = 1.1e-13, so a move of 1e-14 stored
+  // in an absolute coordinate would be lost. The engine integrates displacements from the
+  // last build, so the normal force changes by kn * 1e-14 (to the ~4e-16 rounding of the
+  // O(1) pair distance): near jamming (<xi_n> ~ 1e-6) this is what lets the relative residual
+  // go below 1e-8 in a large box.
+  core::Packing p;
+  p.box = {1000.0, 1000.0};
+  p.x = {900.0, 901.999};
+  p.y = {500.0, 500.0};
+  p.radius = {1.0, 1.0};
+  p.angle = {0.0, 0.0};
+  engine::Simulation s(p, test::contact(core::ContactLaw::linear, 0.5, 0.0, 0.0));
+  s.compute_forces(0.0);
+  const std::size_t a = internal_index(s, 0), b = internal_index(s, 1);
+  const double f0 = s.fx[a];  // -fn: disk 0 pushed in -x
+  const double delta = 1e-14;
+  CHECK(900.0 + delta == 900.0);  // what an absolute coordinate would do
+  s.ux[b] -= delta;               // disk 1 moves towards disk 0: overlap grows by delta
+  s.compute_forces(0.0);
+  CHECK(f0 - s.fx[a] == Approx(delta).epsilon(0.1));
 }

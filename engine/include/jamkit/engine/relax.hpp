@@ -57,7 +57,7 @@ struct RelaxReport {
 };
 
 // Timestep from the stiffest contact and the lightest disk: dt = 0.2 / omega_0 with
-// omega_0 = sqrt(k_max / m_min); k_max = kn (linear) or (3/2) kn sqrt(R_max xi_ref) (Hertz,
+// omega_0 = sqrt(k_max / m_min); k_max = max(kn, 2 kt) (linear; 2 kt: rotation) or that times (3/2) sqrt(R_max xi_ref) (Hertz,
 // the tangent stiffness at xi_ref = 4 x the target mean overlap). A scene's protocol.dt wins.
 double automatic_dt(const core::Scene& scene, double min_mass, double max_radius);
 

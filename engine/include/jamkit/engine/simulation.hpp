@@ -12,7 +12,11 @@
 // Internally particles are reordered along the cell grid for locality; `label[k]` is the
 // original index of internal particle k and every output is in original labels.
 // Arrays are public (structure of arrays) for the integrators in relax.cpp; they are in
-// internal order and positions are not wrapped between neighbour-list rebuilds.
+// internal order. Positions are split: x0 (wrapped, fixed between neighbour-list builds) plus
+// the displacement (ux, uy) since the build, which the integrators advance. The displacement is
+// a small number, so a step of 1e-12 is resolved to ~1e-17 instead of to the ulp of the box
+// coordinate (~3e-14 at L ~ 230): without the split the relative residual of a packing at
+// <xi_n> ~ 1e-6 cannot get below ~5e-8 (rounding floor), with it the floor is ~1e-11.
 #pragma once
 
 #include <cstdint>
@@ -49,7 +53,7 @@ class Simulation {
   // elastic ft along the current t), so a stored state continues exactly as it was.
   Simulation(const core::Packing& p, const core::ContactParams& contact, SimulationOptions o = {});
 
-  std::size_t size() const { return x.size(); }
+  std::size_t size() const { return ux.size(); }
   bool frictional() const { return frictional_; }
   const core::Box& box() const { return box_; }
   const core::ContactParams& contact() const { return contact_; }
@@ -77,10 +81,8 @@ class Simulation {
   // Rebuilds the neighbour list if some particle moved more than skin/2 since the last build.
   // Returns true when it rebuilt.
   bool maybe_rebuild();
-  // The same test when the caller already has max_k |x_k - x_ref_k|^2 (from its drift pass).
+  // The same test when the caller already has max_k |u_k|^2 (from its drift pass).
   bool rebuild_if_moved(double max_displacement2);
-  const double* x_ref() const { return x_ref_.data(); }
-  const double* y_ref() const { return y_ref_.data(); }
   void rebuild();
   std::int64_t rebuilds() const { return rebuilds_; }
   std::size_t n_pairs() const { return pi_.size(); }
@@ -99,7 +101,8 @@ class Simulation {
   core::Packing to_packing() const;
 
   // State, internal order (structure of arrays).
-  std::vector<double> x, y, vx, vy, fx, fy;
+  std::vector<double> ux, uy;  // displacement since the last build (position = x0 + u)
+  std::vector<double> vx, vy, fx, fy;
   std::vector<double> angle, omega, torque;  // empty when frictionless
   std::vector<double> radius, inv_mass, inv_inertia;
   std::vector<std::int32_t> label;  // original index of internal particle k
@@ -131,7 +134,8 @@ class Simulation {
   // the next row (mod rows, so j < i across the periodic boundary).
   std::vector<std::int32_t> pi_, pj_;
   std::vector<std::int32_t> jslot_;      // where j's share goes: pj (own block) or n + pj (next row)
-  std::vector<std::int8_t> imx_, imy_;   // periodic image of j: x_j - x_i + imx lx (and y)
+  std::vector<double> cx_, cy_;          // x0_j - x0_i + periodic image, fixed per build:
+                                         // the pair's d = c + u_j - u_i
   std::vector<double> hx_, hy_;          // tangential elastic force history (frictional only)
   std::vector<double> acc_x_, acc_y_, acc_t_;  // force parts A (0..n) and B (n..2n), see pair_pass
   // Blocks (one per cell row, or one in all without cells): particles first_[b] .. first_[b+1]);
@@ -140,7 +144,7 @@ class Simulation {
   std::vector<std::int32_t> istart_;
   std::vector<std::int32_t> scratch_i_;  // rebuild workspace (reused, no allocation per build)
   std::vector<double> scratch_d_;
-  std::vector<double> x_ref_, y_ref_;    // positions at the last build
+  std::vector<double> x0_, y0_;          // positions at the last build, wrapped    // positions at the last build
   std::vector<double> block_fn_, block_ov_, block_max_;
   std::vector<std::int64_t> block_nc_;
   ContactSums sums_;
