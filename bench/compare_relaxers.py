@@ -1,0 +1,219 @@
+#!/usr/bin/python3
+"""FIRE against damped dynamics on the same compression (issue 3): with friction the relaxed
+state depends on the path, so the relaxer is part of the physics. Runs one scene (same seed,
+same placement) with protocol.relaxer = "fire" and = "damped", analyses every stored state with
+`jamkit analyze`, and prints state by state (matched by grid index) phi, z, R_f, the moments of
+f~n and P(eta), plus wall time and MD steps of each run.
+
+    bench/compare_relaxers.py                         # default scene at N = 500
+    bench/compare_relaxers.py --figure docs/figures/relaxers.png
+
+A third run, FIRE with seed + 1, gives the sample-to-sample scale: a FIRE-damped difference
+well inside the seed-to-seed one is not a property of the relaxer.
+
+Needs a built jamkit (build/apps/jamkit or $JAMKIT); /usr/bin/python3 with numpy, h5py
+(matplotlib for --figure)."""
+import argparse
+import os
+import re
+import sys
+
+import h5py
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import engine_study as es  # noqa: E402
+
+MOBILIZED = 0.99  # eta above this is fully mobilized (jamkit analyze's default)
+
+
+def by_grid(run, states):
+    out = {}
+    with h5py.File(run) as h:
+        for s in states:
+            a = h["states"][str(s["state"])].attrs
+            out[int(a["grid_index"]) if "grid_index" in a else int(s["state"])] = s
+    return out
+
+
+def eta_summary(s):
+    """From the eta histogram (density on [0, 1]): mean eta and the mass per quarter."""
+    edges, dens = s["eta_hist"]
+    w = np.diff(edges)
+    c = 0.5 * (edges[1:] + edges[:-1])
+    mass = dens * w
+    quarters = [float(mass[(c >= a) & (c < a + 0.25)].sum()) for a in (0.0, 0.25, 0.5, 0.75)]
+    return float((c * mass).sum()), quarters
+
+
+def tv_distance(a, b):
+    """Total-variation distance 1/2 sum |p_a - p_b| of two eta histograms on the same bins."""
+    (ea, da), (eb, db) = a["eta_hist"], b["eta_hist"]
+    assert np.array_equal(ea, eb)
+    return 0.5 * float(np.abs((da - db) * np.diff(ea)).sum())
+
+
+def run_one(scene, overrides, workdir, name, threads):
+    r = es.generate(es.scene_with(scene, overrides), workdir, name, threads)
+    r["stored"] = es.state_attrs(r["path"])
+    r["grid"] = by_grid(r["path"], es.analyze(r["path"], workdir, hist=True))
+    print(f"#   {name}: {r['states']} states, {r['md_steps']} MD steps, {r['wall_s']:.1f} s wall, "
+          f"{r['cpu_s']:.1f} s CPU, exit {r['exit_code']}", flush=True)
+    return r
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scene", default=os.path.join(es.ROOT, "data", "scenes", "default.toml"))
+    ap.add_argument("--n", type=int, default=500, help="system.n_particles (0: the scene's)")
+    ap.add_argument("--target", type=float, default=0.0, help="protocol.target_mean_overlap (0: the scene's)")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--workdir", default="/tmp/jamkit-relaxers")
+    ap.add_argument("--no-seed-run", action="store_true", help="skip the FIRE run with seed + 1")
+    ap.add_argument("--figure", default="", help="write a PNG (z, R_f, sigma against <xi_n>; P(eta))")
+    args = ap.parse_args()
+    os.makedirs(args.workdir, exist_ok=True)
+    base = {}
+    if args.n > 0:
+        base[("system", "n_particles")] = args.n
+    if args.target > 0:
+        base[("protocol", "target_mean_overlap")] = args.target
+    with open(args.scene) as f:
+        m = re.search(r"^\s*seed\s*=\s*(\d+)", f.read(), re.M)
+    seed = int(m.group(1)) if m else 1
+    print(f"# FIRE vs damped: {os.path.relpath(args.scene, es.ROOT)}"
+          + "".join(f", {k} = {v}" for (_, k), v in base.items()) + f", seed {seed}, {args.threads} thread(s)")
+    print(f"# machine: {es.machine_line()}")
+    print(f"# command: {' '.join(sys.argv)}")
+
+    runs = {}
+    for relaxer in ("fire", "damped"):
+        runs[relaxer] = run_one(args.scene, {**base, ("protocol", "relaxer"): relaxer}, args.workdir, relaxer,
+                                args.threads)
+    if not args.no_seed_run:
+        runs["fire2"] = run_one(args.scene, {**base, ("system", "seed"): seed + 1}, args.workdir,
+                                f"fire-seed{seed + 1}", args.threads)
+
+    F, D = runs["fire"]["grid"], runs["damped"]["grid"]
+    S = runs["fire2"]["grid"] if "fire2" in runs else {}
+    ks = sorted(set(F) & set(D))
+
+    print()
+    print("Cost of each run (same scene, same placement):")
+    print()
+    rows = []
+    for name, title in (("fire", "FIRE"), ("damped", "damped"), ("fire2", f"FIRE, seed {seed + 1}")):
+        if name not in runs:
+            continue
+        r = runs[name]
+        st = r["stored"]
+        rows.append([title, r["states"], r["md_steps"], sum(s["steps"] for s in st),
+                     f"{np.median([s['steps'] for s in st]):.0f}", f"{r['wall_s']:.1f}", f"{r['cpu_s']:.1f}",
+                     es.fmt(r["max_residual"], ".2e"), r["exit_code"]])
+    print(es.table(["relaxer", "states", "MD steps", "of which stored relaxations", "median steps per state",
+                    "wall s", "CPU s", "max residual", "exit"], rows))
+
+    def col(g, k, key, spec):
+        return es.fmt(g[k].get(key), spec) if k in g else "—"
+
+    print()
+    print("State by state (F = FIRE, D = damped; same grid value of ⟨ξn⟩):")
+    print()
+    body = []
+    for k in ks:
+        body.append([k, col(F, k, "mean_overlap", ".3e"), col(D, k, "mean_overlap", ".3e"),
+                     col(F, k, "packing_fraction", ".5f"), col(D, k, "packing_fraction", ".5f"),
+                     col(F, k, "z", ".3f"), col(D, k, "z", ".3f"),
+                     col(F, k, "delta_z", "+.3f"), col(D, k, "delta_z", "+.3f"),
+                     col(F, k, "rf_weak", ".4f"), col(D, k, "rf_weak", ".4f"),
+                     col(F, k, "rf_strong", ".4f"), col(D, k, "rf_strong", ".4f"),
+                     runs["fire"]["stored"][F[k]["state"]]["steps"], runs["damped"]["stored"][D[k]["state"]]["steps"]])
+    print(es.table(["k", "⟨ξn⟩ F", "⟨ξn⟩ D", "φ F", "φ D", "z F", "z D", "Δz F", "Δz D", "R_f weak F",
+                    "R_f weak D", "R_f strong F", "R_f strong D", "steps F", "steps D"], body))
+
+    print()
+    print("Moments of f̃n and the mobilization distribution P(η) (η = |ft|/(μ fn); "
+          "TV = total-variation distance ½Σ|P_F − P_D|Δη of the η histograms):")
+    print()
+    body = []
+    for k in ks:
+        mf, qf = eta_summary(F[k])
+        md, qd = eta_summary(D[k])
+        row = [k, col(F, k, "mean_overlap", ".2e"),
+               col(F, k, "fn_sigma", ".3f"), col(D, k, "fn_sigma", ".3f"),
+               col(F, k, "fn_skewness", ".3f"), col(D, k, "fn_skewness", ".3f"),
+               col(F, k, "fn_excess_kurtosis", ".2f"), col(D, k, "fn_excess_kurtosis", ".2f"),
+               f"{mf:.3f}", f"{md:.3f}", f"{qf[3]:.3f}", f"{qd[3]:.3f}", f"{tv_distance(F[k], D[k]):.3f}"]
+        row.append(f"{tv_distance(F[k], S[k]):.3f}" if k in S else "—")
+        body.append(row)
+    print(es.table(["k", "⟨ξn⟩", "σ F", "σ D", "γ1 F", "γ1 D", "γ2 F", "γ2 D", "⟨η⟩ F", "⟨η⟩ D",
+                    "P(η>0.75) F", "P(η>0.75) D", "TV(F, D)", f"TV(F, F seed {seed + 1})"], body))
+
+    # Mean absolute difference over states, FIRE-damped against FIRE-FIRE(other seed).
+    print()
+    print("Mean |difference| over the matched states: FIRE − damped against FIRE − FIRE (seed "
+          f"{seed + 1}, the sample-to-sample scale):")
+    print()
+    body = []
+    for key, title in (("packing_fraction", "φ"), ("z", "z"), ("delta_z", "Δz"), ("rf_weak", "R_f weak"),
+                       ("rf_strong", "R_f strong"), ("fn_sigma", "σ(f̃n)"), ("fn_skewness", "γ1(f̃n)"),
+                       ("fn_excess_kurtosis", "γ2(f̃n)"), ("mean_fn", "⟨fn⟩ / ⟨ξn⟩ (relative)")):
+        def diff(a, b, k):
+            if key == "mean_fn":
+                x = a[k]["mean_fn"] / a[k]["mean_overlap"]
+                y = b[k]["mean_fn"] / b[k]["mean_overlap"]
+                return abs(x - y) / y
+            x, y = a[k].get(key), b[k].get(key)
+            return None if x is None or y is None else abs(x - y)
+        fd = [v for v in (diff(F, D, k) for k in ks) if v is not None]
+        ks2 = sorted(set(F) & set(S))
+        ff = [v for v in (diff(F, S, k) for k in ks2) if v is not None]
+        body.append([title, es.fmt(float(np.mean(fd)) if fd else None, ".4f"),
+                     es.fmt(float(np.mean(ff)) if ff else None, ".4f")])
+    print(es.table(["observable", "FIRE − damped", f"FIRE − FIRE seed {seed + 1}"], body))
+    tvs = [tv_distance(F[k], D[k]) for k in ks]
+    tvs2 = [tv_distance(F[k], S[k]) for k in sorted(set(F) & set(S))]
+    print()
+    print(f"P(η): mean TV distance FIRE − damped {np.mean(tvs):.3f}"
+          + (f", FIRE − FIRE seed {seed + 1} {np.mean(tvs2):.3f}" if tvs2 else ""))
+
+    if args.figure:
+        draw(args.figure, runs, ks, seed)
+        print(f"\nfigure: {args.figure}")
+
+
+def draw(path, runs, ks, seed):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(2, 2, figsize=(10, 8))
+    styles = (("fire", "FIRE", "C0", "o"), ("damped", "damped", "C3", "s"), ("fire2", f"FIRE, seed {seed + 1}", "0.6", "^"))
+    for name, label, color, marker in styles:
+        if name not in runs:
+            continue
+        g = runs[name]["grid"]
+        kk = sorted(g)
+        xi = [g[k]["mean_overlap"] for k in kk]
+        for a, key, title in ((ax[0, 0], "z", "z (rattlers removed)"), (ax[0, 1], "rf_weak", "R_f of weak contacts"),
+                              (ax[1, 0], "fn_sigma", "σ of f̃n")):
+            a.semilogx(xi, [g[k][key] for k in kk], marker=marker, color=color, label=label, lw=1)
+            a.set_xlabel("⟨ξn⟩")
+            a.set_title(title)
+    picks = [ks[0], ks[len(ks) // 2], ks[-1]]
+    for name, label, color, _ in styles[:2]:
+        g = runs[name]["grid"]
+        for k, ls in zip(picks, ("-", "--", ":")):
+            edges, dens = g[k]["eta_hist"]
+            ax[1, 1].stairs(dens, edges, color=color, ls=ls, label=f"{label}, ⟨ξn⟩ = {g[k]['mean_overlap']:.1e}")
+    ax[1, 1].set_yscale("log")
+    ax[1, 1].set_xlabel("η = |ft| / (μ fn)")
+    ax[1, 1].set_title("P(η)")
+    ax[1, 1].legend(fontsize=7)
+    ax[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
