@@ -5,11 +5,12 @@ same placement) with protocol.relaxer = "fire" and = "damped", analyses every st
 `jamkit analyze`, and prints state by state (matched by grid index) phi, z, R_f, the moments of
 f~n and P(eta), plus wall time and MD steps of each run.
 
-    bench/compare_relaxers.py                         # default scene at N = 500
+    bench/compare_relaxers.py                         # default scene at N = 500, seeds 1 and 2
     bench/compare_relaxers.py --figure docs/figures/relaxers.png
 
-A third run, FIRE with seed + 1, gives the sample-to-sample scale: a FIRE-damped difference
-well inside the seed-to-seed one is not a property of the relaxer.
+Both relaxers run for --seeds seeds (default 2): the seed-to-seed differences are the
+sample-to-sample scale, and a FIRE-damped difference counts as the relaxer's only when it has
+the same sign for every seed and exceeds that scale.
 
 Needs a built jamkit (build/apps/jamkit or $JAMKIT); /usr/bin/python3 with numpy, h5py
 (matplotlib for --figure)."""
@@ -69,7 +70,8 @@ def main():
     ap.add_argument("--target", type=float, default=0.0, help="protocol.target_mean_overlap (0: the scene's)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--workdir", default="/tmp/jamkit-relaxers")
-    ap.add_argument("--no-seed-run", action="store_true", help="skip the FIRE run with seed + 1")
+    ap.add_argument("--seeds", type=int, default=2,
+                    help="run both relaxers for this many seeds (seed, seed + 1, ...): the seed-to-seed scale")
     ap.add_argument("--figure", default="", help="write a PNG (z, R_f, sigma against <xi_n>; P(eta))")
     args = ap.parse_args()
     os.makedirs(args.workdir, exist_ok=True)
@@ -86,38 +88,33 @@ def main():
     print(f"# machine: {es.machine_line()}")
     print(f"# command: {' '.join(sys.argv)}")
 
-    runs = {}
-    for relaxer in ("fire", "damped"):
-        runs[relaxer] = run_one(args.scene, {**base, ("protocol", "relaxer"): relaxer}, args.workdir, relaxer,
-                                args.threads)
-    if not args.no_seed_run:
-        runs["fire2"] = run_one(args.scene, {**base, ("system", "seed"): seed + 1}, args.workdir,
-                                f"fire-seed{seed + 1}", args.threads)
-
-    F, D = runs["fire"]["grid"], runs["damped"]["grid"]
-    S = runs["fire2"]["grid"] if "fire2" in runs else {}
+    seeds = [seed + i for i in range(max(1, args.seeds))]
+    runs = {}  # (relaxer, seed) -> run
+    for sd in seeds:
+        for relaxer in ("fire", "damped"):
+            o = {**base, ("protocol", "relaxer"): relaxer, ("system", "seed"): sd}
+            runs[(relaxer, sd)] = run_one(args.scene, o, args.workdir, f"{relaxer}-seed{sd}", args.threads)
+    F, D = runs[("fire", seed)]["grid"], runs[("damped", seed)]["grid"]
+    S = runs[("fire", seeds[1])]["grid"] if len(seeds) > 1 else {}
     ks = sorted(set(F) & set(D))
 
     print()
     print("Cost of each run (same scene, same placement):")
     print()
     rows = []
-    for name, title in (("fire", "FIRE"), ("damped", "damped"), ("fire2", f"FIRE, seed {seed + 1}")):
-        if name not in runs:
-            continue
-        r = runs[name]
+    for (relaxer, sd), r in runs.items():
         st = r["stored"]
-        rows.append([title, r["states"], r["md_steps"], sum(s["steps"] for s in st),
+        rows.append([relaxer, sd, r["states"], r["md_steps"], sum(s["steps"] for s in st),
                      f"{np.median([s['steps'] for s in st]):.0f}", f"{r['wall_s']:.1f}", f"{r['cpu_s']:.1f}",
                      es.fmt(r["max_residual"], ".2e"), r["exit_code"]])
-    print(es.table(["relaxer", "states", "MD steps", "of which stored relaxations", "median steps per state",
+    print(es.table(["relaxer", "seed", "states", "MD steps", "of which stored relaxations", "median steps per state",
                     "wall s", "CPU s", "max residual", "exit"], rows))
 
     def col(g, k, key, spec):
         return es.fmt(g[k].get(key), spec) if k in g else "—"
 
     print()
-    print("State by state (F = FIRE, D = damped; same grid value of ⟨ξn⟩):")
+    print(f"State by state, seed {seed} (F = FIRE, D = damped; same grid value of ⟨ξn⟩):")
     print()
     body = []
     for k in ks:
@@ -127,7 +124,8 @@ def main():
                      col(F, k, "delta_z", "+.3f"), col(D, k, "delta_z", "+.3f"),
                      col(F, k, "rf_weak", ".4f"), col(D, k, "rf_weak", ".4f"),
                      col(F, k, "rf_strong", ".4f"), col(D, k, "rf_strong", ".4f"),
-                     runs["fire"]["stored"][F[k]["state"]]["steps"], runs["damped"]["stored"][D[k]["state"]]["steps"]])
+                     runs[("fire", seed)]["stored"][F[k]["state"]]["steps"],
+                     runs[("damped", seed)]["stored"][D[k]["state"]]["steps"]])
     print(es.table(["k", "⟨ξn⟩ F", "⟨ξn⟩ D", "φ F", "φ D", "z F", "z D", "Δz F", "Δz D", "R_f weak F",
                     "R_f weak D", "R_f strong F", "R_f strong D", "steps F", "steps D"], body))
 
@@ -149,66 +147,76 @@ def main():
     print(es.table(["k", "⟨ξn⟩", "σ F", "σ D", "γ1 F", "γ1 D", "γ2 F", "γ2 D", "⟨η⟩ F", "⟨η⟩ D",
                     "P(η>0.75) F", "P(η>0.75) D", "TV(F, D)", f"TV(F, F seed {seed + 1})"], body))
 
-    # Mean absolute difference over states, FIRE-damped against FIRE-FIRE(other seed).
+    # Over the matched states: mean signed damped - FIRE per seed, against the seed-to-seed
+    # scale mean |FIRE(seed) - FIRE(seed + 1)| and the same for damped. The states of one run lie
+    # on one compression path, so they are not independent samples: a difference counts as the
+    # relaxer's only when it has the same sign for every seed and exceeds the seed-to-seed scale.
     print()
-    print("Mean |difference| over the matched states: FIRE − damped against FIRE − FIRE (seed "
-          f"{seed + 1}, the sample-to-sample scale):")
+    print("Over the matched states: mean of (damped − FIRE) for each seed, against the seed-to-seed scale "
+          "(mean |seed − next seed| for each relaxer):")
     print()
+
+    def grid(relaxer, sd):
+        return runs[(relaxer, sd)]["grid"]
+
+    def mean_diff(a, b, key, absolute):
+        vals = []
+        for k in sorted(set(a) & set(b)):
+            if key == "eta_tv":
+                vals.append(tv_distance(a[k], b[k]))
+                continue
+            x, y = a[k].get(key), b[k].get(key)
+            if x is not None and y is not None:
+                vals.append(abs(x - y) if absolute else x - y)
+        return float(np.mean(vals)) if vals else None
+
+    header = ["observable"] + [f"D − F, seed {sd}" for sd in seeds]
+    pairs = list(zip(seeds, seeds[1:]))
+    header += [f"\\|F{a} − F{b}\\|" for a, b in pairs] + [f"\\|D{a} − D{b}\\|" for a, b in pairs]
     body = []
     for key, title in (("packing_fraction", "φ"), ("z", "z"), ("delta_z", "Δz"), ("rf_weak", "R_f weak"),
                        ("rf_strong", "R_f strong"), ("fn_sigma", "σ(f̃n)"), ("fn_skewness", "γ1(f̃n)"),
-                       ("fn_excess_kurtosis", "γ2(f̃n)"), ("mean_fn", "⟨fn⟩ / ⟨ξn⟩ (relative)")):
-        def diff(a, b, k):
-            if key == "mean_fn":
-                x = a[k]["mean_fn"] / a[k]["mean_overlap"]
-                y = b[k]["mean_fn"] / b[k]["mean_overlap"]
-                return abs(x - y) / y
-            x, y = a[k].get(key), b[k].get(key)
-            return None if x is None or y is None else abs(x - y)
-        fd = [v for v in (diff(F, D, k) for k in ks) if v is not None]
-        ks2 = sorted(set(F) & set(S))
-        ff = [v for v in (diff(F, S, k) for k in ks2) if v is not None]
-        body.append([title, es.fmt(float(np.mean(fd)) if fd else None, ".4f"),
-                     es.fmt(float(np.mean(ff)) if ff else None, ".4f")])
-    print(es.table(["observable", "FIRE − damped", f"FIRE − FIRE seed {seed + 1}"], body))
-    tvs = [tv_distance(F[k], D[k]) for k in ks]
-    tvs2 = [tv_distance(F[k], S[k]) for k in sorted(set(F) & set(S))]
-    print()
-    print(f"P(η): mean TV distance FIRE − damped {np.mean(tvs):.3f}"
-          + (f", FIRE − FIRE seed {seed + 1} {np.mean(tvs2):.3f}" if tvs2 else ""))
+                       ("fn_excess_kurtosis", "γ2(f̃n)"), ("eta_tv", "P(η): TV distance")):
+        absolute = key == "eta_tv"
+        spec = ".3f" if absolute else "+.4f"
+        row = [title] + [es.fmt(mean_diff(grid("damped", sd), grid("fire", sd), key, absolute), spec) for sd in seeds]
+        row += [es.fmt(mean_diff(grid("fire", a), grid("fire", b), key, True), ".4f") for a, b in pairs]
+        row += [es.fmt(mean_diff(grid("damped", a), grid("damped", b), key, True), ".4f") for a, b in pairs]
+        body.append(row)
+    print(es.table(header, body))
 
     if args.figure:
-        draw(args.figure, runs, ks, seed)
+        draw(args.figure, runs, seeds)
         print(f"\nfigure: {args.figure}")
 
 
-def draw(path, runs, ks, seed):
+def draw(path, runs, seeds):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(2, 2, figsize=(10, 8))
-    styles = (("fire", "FIRE", "C0", "o"), ("damped", "damped", "C3", "s"), ("fire2", f"FIRE, seed {seed + 1}", "0.6", "^"))
-    for name, label, color, marker in styles:
-        if name not in runs:
-            continue
-        g = runs[name]["grid"]
+    colors = {"fire": "C0", "damped": "C3"}
+    for (relaxer, sd), r in runs.items():
+        g = r["grid"]
         kk = sorted(g)
         xi = [g[k]["mean_overlap"] for k in kk]
+        first = sd == seeds[0]
+        style = dict(color=colors[relaxer], marker="o" if relaxer == "fire" else "s", lw=1,
+                     ls="-" if first else "--", mfc=colors[relaxer] if first else "none")
+        label = f"{'FIRE' if relaxer == 'fire' else 'damped'}, seed {sd}"
         for a, key, title in ((ax[0, 0], "z", "z (rattlers removed)"), (ax[0, 1], "rf_weak", "R_f of weak contacts"),
                               (ax[1, 0], "fn_sigma", "σ of f̃n")):
-            a.semilogx(xi, [g[k][key] for k in kk], marker=marker, color=color, label=label, lw=1)
+            a.semilogx(xi, [g[k][key] for k in kk], label=label, **style)
             a.set_xlabel("⟨ξn⟩")
             a.set_title(title)
-    picks = [ks[0], ks[len(ks) // 2], ks[-1]]
-    for name, label, color, _ in styles[:2]:
-        g = runs[name]["grid"]
-        for k, ls in zip(picks, ("-", "--", ":")):
-            edges, dens = g[k]["eta_hist"]
-            ax[1, 1].stairs(dens, edges, color=color, ls=ls, label=f"{label}, ⟨ξn⟩ = {g[k]['mean_overlap']:.1e}")
-    ax[1, 1].set_yscale("log")
+        # P(eta) pooled over the stored states (each weighted by its contacts): one state holds
+        # too few contacts at this N for a smooth histogram.
+        edges = g[kk[0]]["eta_hist"][0]
+        pooled = sum(g[k]["eta_hist"][1] * g[k]["n_contacts"] for k in kk) / sum(g[k]["n_contacts"] for k in kk)
+        ax[1, 1].stairs(pooled, edges, color=colors[relaxer], ls=style["ls"], label=label, lw=1.2)
     ax[1, 1].set_xlabel("η = |ft| / (μ fn)")
-    ax[1, 1].set_title("P(η)")
-    ax[1, 1].legend(fontsize=7)
+    ax[1, 1].set_title("P(η), all stored states pooled")
+    ax[1, 1].legend(fontsize=8)
     ax[0, 0].legend(fontsize=8)
     fig.tight_layout()
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)

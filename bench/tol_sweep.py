@@ -71,15 +71,17 @@ def worst(d, key):
 def finish(args, base, run, state, xi, tol, name):
     """The stored state `state` of `run` relaxed further to `tol` at the same packing fraction:
     `jamkit generate` from start.from = run, start.state = state, with a one-state grid at
-    first = target just below its <xi_n>, so the protocol relaxes the start to tol, takes one
-    compression step of 1e-14 phi (the "tiny step" of the protocol) and stores it."""
+    first = target = 0.9 of its <xi_n>, so the protocol relaxes the start to tol, finds it
+    beyond the target, takes one compression step of 1e-14 phi (its "tiny step") and stores it
+    (any state within the window 10^(+-1/4) of the target is stored with states_per_decade = 1)."""
     o = dict(base)
     o[("start", "from")] = run
     o[("start", "state")] = state
     o[("protocol", "tol")] = tol
-    o[("protocol", "first_mean_overlap")] = xi * (1.0 - 1e-9)
-    o[("protocol", "target_mean_overlap")] = xi * (1.0 - 1e-9)
+    o[("protocol", "first_mean_overlap")] = 0.9 * xi
+    o[("protocol", "target_mean_overlap")] = 0.9 * xi
     o[("protocol", "states_per_decade")] = 1
+    o[("protocol", "max_relax_steps")] = args.finish_max_steps
     r = es.generate(es.scene_with(args.scene, o), args.workdir, name, args.threads)
     st = es.analyze(r["path"], args.workdir)
     return r, st[0] if st else None
@@ -98,27 +100,32 @@ def finish_table(args, base, runs, tols, ref_tol):
             continue
         r = runs[tol]
         changes = {key: [] for key, _, _ in OBS}
-        steps, cpu, n = 0, 0.0, 0
+        steps, cpu, n, capped = 0, 0.0, 0, 0
         for k, s in sorted(r["grid"].items()):
             fr, fs = finish(args, base, r["path"], s["state"], s["mean_overlap"], ref_tol, f"finish-{tol:.0e}-{k}")
             if fs is None:
                 continue
             n += 1
+            capped += fr["exit_code"] == 3
             steps += fr["md_steps"]
             cpu += fr["cpu_s"]
             for key, _, rel in OBS:
                 x, y = s.get(key), fs.get(key)
                 if x is not None and y is not None:
                     changes[key].append((x - y) / y if rel else x - y)
-        rows.append([f"{tol:.0e}", n, steps, f"{cpu:.1f}"] + [spread(changes[key]) for key, _, _ in OBS])
+        rows.append([f"{tol:.0e}", n, capped, steps, f"{cpu:.1f}"] + [spread(changes[key]) for key, _, _ in OBS])
         print(f"#   finished the {n} states of tol {tol:.0e}: {steps} MD steps", file=sys.stderr, flush=True)
-    print(es.table(["tol", "states", "further MD steps", "CPU s"] + [t for _, t, _ in OBS], rows))
+    print(es.table(["tol", "states", f"hit max_relax_steps = {args.finish_max_steps}", "further MD steps", "CPU s"]
+                   + [t for _, t, _ in OBS], rows))
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scene", default=os.path.join(es.ROOT, "data", "scenes", "default.toml"))
-    ap.add_argument("--tols", default="1e-4,1e-5,1e-6,1e-7,1e-8,1e-9,1e-10")
+    ap.add_argument("--tols", default="1e-4,1e-5,1e-6,1e-7,1e-8,1e-9",
+                    help="comma-separated; 1e-10 is below the rounding floor near jamming at N = 1000 (see docs)")
+    ap.add_argument("--finish-max-steps", type=int, default=200000,
+                    help="protocol.max_relax_steps of the re-relaxations to the tightest tol")
     ap.add_argument("--n", type=int, default=0, help="override system.n_particles (0: the scene's)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--workdir", default="/tmp/jamkit-tol-sweep")
@@ -148,6 +155,13 @@ def main():
               f"{r['cpu_s']:.1f} s CPU, exit {r['exit_code']}", flush=True)
     ref_tol = tols[-1]
     ref = runs[ref_tol]["grid"]
+    with h5py.File(runs[ref_tol]["path"]) as h:
+        a = h["states"]["0"].attrs if "0" in h["states"] else None
+        if a is not None:
+            # Positions are doubles of size up to L: they resolve an equilibrium only to eps L, so
+            # forces to kn eps L (linear law) and relative residuals to about eps L / <fn>.
+            floor = 2.0 ** -52 * max(float(a["Lx"]), float(a["Ly"])) / float(a["mean_fn"])
+            print(f"# rounding floor of the residual at the first state (eps L / <fn>, kn = 1): {floor:.1e}")
 
     seed_row = None
     if not args.no_seed_row:
