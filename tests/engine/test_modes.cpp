@@ -92,7 +92,7 @@ TEST_CASE("transverse mode of a compressed ring: tangential stiffness minus the 
   const double W = std::sqrt(std::abs(W2));
   double worst = 0.0, worst_spin = 0.0, worst_vx = 0.0;
   const int chunk = 25;
-  const int chunks = mu > 0.0 ? 600 : 400;  // t = 30 (about 10 periods) or t = 20 (cosh(2.8) = 8.4)
+  const int chunks = mu > 0.0 ? 600 : 400;  // t = 30 (about 7 periods) or t = 20 (cosh(2.84) = 8.6)
   for (int c = 1; c <= chunks; ++c) {
     engine::run_md(s, dt, chunk);
     const double t = c * chunk * dt;
@@ -104,8 +104,8 @@ TEST_CASE("transverse mode of a compressed ring: tangential stiffness minus the 
       if (mu > 0.0) worst_spin = std::max(worst_spin, std::abs(q.omega[k]));
     }
   }
-  // The buckling term shifts the friction mode's phase by 0.3 rad over the run, far above this.
-  CHECK(worst < 2e-3 * v0 * (mu > 0.0 ? 1.0 : 8.4));
+  // The buckling term shifts the friction mode's phase by 0.2 rad over the run, far above this.
+  CHECK(worst < 2e-3 * v0 * (mu > 0.0 ? 1.0 : 8.6));
   CHECK(worst_vx < 1e-6 * v0);
   CHECK(worst_spin < 1e-9);
   if (mu > 0.0) {
