@@ -98,16 +98,33 @@ def generate(scene_text, workdir, name, threads=1):
     if p.returncode not in (0, 3):
         sys.exit(f"jamkit generate {scene} failed ({p.returncode}):\n{p.stdout}{p.stderr}")
     m = _SUMMARY.search(p.stdout)
+    if not m:  # the summary line changed: fall back to what the run file records
+        print(f"warning: no summary line from jamkit generate {scene}; steps from the run file",
+              file=sys.stderr)
     return {
         "path": run,
         "exit_code": p.returncode,
         "wall_s": wall,
         "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
-        "md_steps": int(m.group(2)) if m else -1,
-        "states": int(m.group(1)) if m else -1,
+        "md_steps": int(m.group(2)) if m else _last_attr(run, "total_steps", -1),
+        "states": int(m.group(1)) if m else _n_states(run),
         "max_residual": float(m.group(4)) if m else float("nan"),
         "stderr": p.stderr.strip(),
     }
+
+
+def _n_states(run):
+    import h5py
+    with h5py.File(run) as h:
+        return len(h["states"]) if "states" in h else 0
+
+
+def _last_attr(run, key, default):
+    """An attribute of the last stored state (total_steps counts up to that state only)."""
+    import h5py
+    with h5py.File(run) as h:
+        ks = sorted(h["states"], key=int) if "states" in h else []
+        return type(default)(h["states"][ks[-1]].attrs.get(key, default)) if ks else default
 
 
 def analyze(run, workdir, hist=False):

@@ -77,12 +77,14 @@ def main():
                 if p.returncode != 0:
                     sys.exit(f"jamkit bench throughput failed ({p.returncode}):\n{p.stdout}{p.stderr}")
                 res.append(json.loads(p.stdout))
+            nan = float("nan")
             wall = float(np.median([x["ns_per_particle_step"] for x in res]))
-            cpu = float(np.median([x["ns_per_particle_step_cpu"] for x in res]))
+            cpu = float(np.median([x.get("ns_per_particle_step_cpu", nan) for x in res]))
             if not base.get(threads):
                 base[threads] = cpu
             rows.append([title, threads, f"{wall:.1f}", f"{cpu:.1f}", f"{res[0]['contacts_per_particle']:.3f}",
-                         f"{res[0]['pairs_per_particle']:.2f}", res[0]["rebuilds"], f"{cpu / base[threads]:.2f}"])
+                         es.fmt(res[0].get("pairs_per_particle"), ".2f"), res[0].get("rebuilds", "—"),
+                         f"{cpu / base[threads]:.2f}"])
             print(f"#   {title}, {threads} thread(s): {wall:.1f} ns wall, {cpu:.1f} ns CPU", flush=True)
     print()
     print(es.table(["contact law", "threads", "ns/particle-step (wall)", "ns/particle-step (CPU)",
