@@ -214,17 +214,15 @@ TEST_CASE("very large friction through the protocol", "[engine][protocol]") {
 }
 
 TEST_CASE("kt/kn = 1 through the protocol with a stable timestep", "[engine][protocol]") {
-  // protocol.dt = 0.1 (the automatic dt is 0.16 here; see the [slow] case below).
+  // protocol.dt = 0.1 set by the scene (the automatic dt is 0.113 here, see the next case).
   check_protocol("friction = 0.5\nkt_over_kn = 1.0", 0.5, "dt = 0.1");
 }
 
-TEST_CASE("kt/kn = 1 through the protocol with the automatic timestep", "[engine][protocol][slow]") {
-  // [slow] because it FAILS with the automatic timestep of 2026-12-14 (5 min, 27.7 M MD steps,
-  // the 3 stored states at max_relax_steps with residual 2e-2): dt = 0.2 / sqrt(k_max / m_min)
-  // with k_max = kn max(1, kt/kn) ignores that a disk's rotation is stiffer than its
-  // translation (I = m r^2 / 2; the ring mode of test_modes.cpp has W^2 = 8 kt / m against
-  // 4 kt / m for translation), so FIRE's dt_max = 2.5 dt crosses velocity Verlet's limit
-  // W dt < 2 for kt/kn = 1 but not for 0.5. Move it into CI once automatic_dt accounts for it
-  // (e.g. k_max = max(kn, 2 kt)).
+TEST_CASE("kt/kn = 1 through the protocol with the automatic timestep", "[engine][protocol]") {
+  // With k_max = kn max(1, kt/kn) this case took 27.7 M MD steps (322 s) and stored its 3 states
+  // at max_relax_steps with residual 2e-2: a disk's rotation is stiffer than its translation
+  // (I = m r^2 / 2; the ring mode of test_modes.cpp has W^2 = 8 kt / m against 4 kt / m for
+  // translation), so FIRE's dt_max = 2.5 dt crossed velocity Verlet's limit W dt < 2.
+  // automatic_dt now takes k_max = max(kn, 2 kt): 0.4 s.
   check_protocol("friction = 0.5\nkt_over_kn = 1.0", 0.5);
 }
