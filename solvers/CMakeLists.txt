@@ -7,6 +7,9 @@ add_library(jamkit_solvers
   src/qr_spqr.cpp
   src/qr_dense.cpp
   src/optimize_ipopt.cpp
+  src/min_norm.cpp
+  src/min_norm_cholmod.cpp
+  src/min_norm_dense.cpp
 )
 add_library(jamkit::solvers ALIAS jamkit_solvers)
 target_include_directories(jamkit_solvers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

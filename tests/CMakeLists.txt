@@ -42,6 +42,7 @@ jamkit_add_tests(jamkit_solvers_tests
   SOURCES solvers/test_least_squares.cpp
     solvers/test_rank.cpp
     solvers/test_optimize.cpp
+    solvers/test_min_norm.cpp
   LIBS jamkit::solvers)
 
 jamkit_add_tests(jamkit_report_tests

@@ -11,46 +11,20 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
 
+#include "cholmod_support.hpp"
 #include "jamkit/solvers/rank.hpp"
 #include "jamkit/solvers/sparse_least_squares.hpp"
 
 namespace jamkit::solvers {
 namespace {
 
-using Long = SuiteSparse_long;
+using detail::Long;
+using detail::to_cholmod;
+using Common = detail::CholmodCommon;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// Owns a cholmod_common for the duration of one call.
-struct Common {
-  cholmod_common cc;
-  Common() {
-    cholmod_l_start(&cc);
-    cc.print = 0;  // SuiteSparse prints nothing; errors come back as status codes
-  }
-  ~Common() { cholmod_l_finish(&cc); }
-  Common(const Common&) = delete;
-  Common& operator=(const Common&) = delete;
-};
-
-cholmod_sparse* to_cholmod(const CscMatrix& c, cholmod_common* cc) {
-  cholmod_sparse* s = cholmod_l_allocate_sparse(static_cast<size_t>(c.rows), static_cast<size_t>(c.cols),
-                                                static_cast<size_t>(std::max<std::int64_t>(c.nnz(), 1)),
-                                                1, 1, 0, CHOLMOD_REAL, cc);
-  if (!s) throw std::runtime_error("cholmod_l_allocate_sparse failed (out of memory?)");
-  auto* p = static_cast<Long*>(s->p);
-  auto* i = static_cast<Long*>(s->i);
-  auto* x = static_cast<double*>(s->x);
-  for (std::size_t k = 0; k < c.col_start.size(); ++k) p[k] = c.col_start[k];
-  for (std::size_t k = 0; k < c.value.size(); ++k) {
-    i[k] = c.row_index[k];
-    x[k] = c.value[k];
-  }
-  return s;
 }
 
 // SPQR's default threshold, written out so that the report can state it even for matrices
