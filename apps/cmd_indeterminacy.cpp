@@ -62,8 +62,11 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     if (g.verbosity() != core::Verbosity::quiet) {
       fmt::print("{}: N' = {}, Nc = {}, mu = {}, {} contacts sampled (seed {}), {} failed\n", s.title,
                  r.n_nonrattlers, r.n_contacts, r.friction, r.n_sampled, r.seed, r.n_failed);
-      fmt::print("observed state: |Af|/|f| = {:.2e}, Coulomb excess {:.2e}, distance {:.2e} ({}): {}\n",
-                 r.observed_residual, r.observed_coulomb_excess, r.observed_distance, r.distance_status,
+      fmt::print("observed state: |Af|/|f| = {:.2e}, Coulomb excess {:.2e}, distance {:.2e} ({}; balance and "
+                 "stress alone {:.2e}): {}\n",
+                 r.observed_residual, r.observed_coulomb_excess, r.observed_distance,
+                 r.distance_method == "qp" || r.distance_method.empty() ? "QP " + r.distance_status : r.distance_method,
+                 r.observed_distance_equality,
                  r.admissible_set_empty ? "admissible set EMPTY" : r.observed_feasible ? "feasible" : "NOT feasible");
       fmt::print("mean relative width (max - min)/fn: weak {:.4f} ({}), strong {:.4f} ({}), all {:.4f}\n",
                  r.mean_relative_width_weak, r.n_weak, r.mean_relative_width_strong, r.n_strong, r.mean_relative_width);
@@ -91,7 +94,11 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
           {"n_dropped_equalities", r.n_dropped_equalities}, {"n_inequalities", r.n_inequalities},
           {"stress", {{"xx", number(r.stress_xx)}, {"yy", number(r.stress_yy)}, {"xy", number(r.stress_xy)}, {"yx", number(r.stress_yx)}}},
           {"observed_residual", number(r.observed_residual)}, {"observed_coulomb_excess", number(r.observed_coulomb_excess)},
-          {"observed_distance", number(r.observed_distance)}, {"distance_status", r.distance_status},
+          {"observed_distance", number(r.observed_distance)},
+          {"observed_distance_equality", number(r.observed_distance_equality)},
+          {"distance_method", r.distance_method}, {"distance_status", r.distance_status},
+          {"projection_rounds", r.projection_rounds}, {"projection_added", r.projection_added},
+          {"projection_s", number(r.projection_s)},
           {"observed_feasible", r.observed_feasible}, {"admissible_set_empty", r.admissible_set_empty},
           {"seed", r.seed}, {"n_requested", r.n_requested}, {"n_sampled", r.n_sampled}, {"n_failed", r.n_failed},
           {"n_weak", r.n_weak}, {"n_strong", r.n_strong},

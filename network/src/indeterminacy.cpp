@@ -20,6 +20,7 @@
 #include "jamkit/core/error.hpp"
 #include "jamkit/network/rattlers.hpp"
 #include "jamkit/network/rigidity.hpp"
+#include "jamkit/solvers/min_norm.hpp"
 
 namespace jamkit::network {
 
@@ -188,24 +189,99 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
   };
   r.build_s = seconds_since(t0);
 
-  // --- distance of the observed state: min 1/2 |x - x_obs|^2 over the admissible set --------
+  // --- distance of the observed state to the admissible set ---------------------------------
+  // Not the interior-point QP alone: Ipopt keeps every inequality strictly slack, by ~sqrt(mu)
+  // at its final barrier parameter mu or more, and in a relaxed frictional state some contacts
+  // sit on the Coulomb cone (sliding: |ft| = mu fn to 1e-8) with zero multipliers in the QP, so
+  // its "nearest" state lies 1e-5..1e-3 inside the cone: a distance of the solver, not of the
+  // state (measured: 3.2e-5 against 1.2e-8 at N = 100, 1.5e-5 against 1.7e-9 at N = 1000, by an
+  // independent numpy projection; docs/rigidity.md). Instead, in two exact parts:
+  //  1. equality part: the minimum-norm dx with E dx = b - E x_obs (CHOLMOD, E = [A; stress],
+  //     all rows). ||dx|| is the distance to the affine set {E x = b}, which contains the
+  //     admissible set: a lower bound (observed_distance_equality).
+  //  2. inequality part: x_obs + dx can leave the cone at the contacts on it, by about ||dx||.
+  //     Each violated inequality becomes an equality (ft = s mu fn with s the sign of ft, or
+  //     fn = 0) and the projection of x_obs is redone, until none is violated (rows are only
+  //     added, so a few rounds): an admissible state, hence an upper bound (observed_distance).
+  //  Only if that fails (inconsistent equalities, no admissible point within the rounds) or
+  //  leaves the answer open (upper bound above feasibility_tol, lower bound below) does the QP
+  //  run; its solution is admissible too, and the smaller distance is reported.
   solvers::WarmStart start{x_obs, {}, {}, {}};
+  const double xnorm = solvers::norm2(x_obs);
   if (opt.distance) {
     const auto t1 = std::chrono::steady_clock::now();
-    solvers::Program qp = prog;
-    qp.quadratic_diagonal.assign(nv, 1.0);
-    qp.linear.resize(nv);
-    for (std::size_t c = 0; c < nv; ++c) qp.linear[c] = -x_obs[c];
-    solvers::OptimizeReport d = solvers::optimize(qp, opt.optimizer, &start);
-    if (solved(d.status) && !consistent(d.x)) d.status = solvers::OptimizeStatus::infeasible;
-    r.distance_status = solvers::to_string(d.status);
-    r.admissible_set_empty = d.status == solvers::OptimizeStatus::infeasible;
-    if (solved(d.status)) {
-      std::vector<double> diff(nv);
-      for (std::size_t c = 0; c < nv; ++c) diff[c] = d.x[c] - x_obs[c];
-      r.observed_distance = solvers::norm2(diff) / solvers::norm2(x_obs);
-      r.observed_feasible = r.observed_distance <= opt.feasibility_tol;
+    constexpr double kSlack = 1e-12;  // inequality violation still admissible [<fn>]: rounding
+    constexpr int kMaxRounds = 10;
+    std::vector<std::pair<std::size_t, double>> working;  // (column, s): x[col+1] - s mu x[col] = 0
+    std::vector<std::size_t> zero_fn;                       // columns with fn = 0
+    std::vector<char> in_set(nv, 0);
+    std::vector<double> xp;
+    bool admissible = false;
+    r.projection_rounds = 0;
+    for (int round = 0; round < kMaxRounds; ++round) {
+      const auto extra = static_cast<std::int64_t>(working.size() + zero_fn.size());
+      solvers::SparseMatrix ew(eq_rows + extra, static_cast<std::int64_t>(nv));
+      ew.reserve(eq.triplets().size() + 2 * working.size() + zero_fn.size());
+      for (const auto& t : eq.triplets()) ew.add(t.row, t.col, t.value);
+      std::int64_t row = eq_rows;
+      for (const auto& [col, sgn] : working) {
+        ew.add(row, static_cast<std::int64_t>(col) + 1, 1.0);
+        ew.add(row++, static_cast<std::int64_t>(col), -sgn * mu);
+      }
+      for (std::size_t col : zero_fn) ew.add(row++, static_cast<std::int64_t>(col), 1.0);
+      std::vector<double> rhs = ew.multiply(x_obs);
+      for (std::size_t k = 0; k < rhs.size(); ++k)
+        rhs[k] = (k < eq_target.size() ? eq_target[k] : 0.0) - rhs[k];
+      const solvers::MinNormReport c = solvers::solve_min_norm(ew, rhs, {});
+      ++r.projection_rounds;
+      if (c.termination != "ok") break;
+      xp = x_obs;
+      for (std::size_t k = 0; k < nv; ++k) xp[k] += c.x[k];
+      if (round == 0) r.observed_distance_equality = solvers::norm2(c.x) / xnorm;
+      if (!consistent(xp)) break;  // the observed stress is not attainable by balanced forces
+      bool added = false;
+      for (std::size_t col = 0; col < nv; ++col) {
+        if (m.column_kind[col] != 'n' || in_set[col]) continue;
+        const double fn = xp[col], ft = frictional ? xp[col + 1] : 0.0;
+        if (frictional && std::abs(ft) - mu * fn > kSlack) {
+          working.emplace_back(col, ft >= 0.0 ? 1.0 : -1.0), in_set[col] = 1, added = true;
+        } else if (fn < -kSlack) {
+          zero_fn.push_back(col), in_set[col] = 1, added = true;
+        }
+      }
+      if (!added) {
+        admissible = true;
+        break;
+      }
     }
+    r.projection_added = static_cast<std::int64_t>(working.size() + zero_fn.size());
+    r.projection_s = seconds_since(t1);
+    if (admissible) {
+      std::vector<double> diff(nv);
+      for (std::size_t c = 0; c < nv; ++c) diff[c] = xp[c] - x_obs[c];
+      r.observed_distance = solvers::norm2(diff) / xnorm;
+      r.distance_method = "projection";
+      r.distance_status = solvers::to_string(solvers::OptimizeStatus::not_run);
+    }
+    const bool open = !admissible || (r.observed_distance > opt.feasibility_tol &&
+                                      !(r.observed_distance_equality > opt.feasibility_tol));
+    if (open) {
+      solvers::Program qp = prog;
+      qp.quadratic_diagonal.assign(nv, 1.0);
+      qp.linear.resize(nv);
+      for (std::size_t c = 0; c < nv; ++c) qp.linear[c] = -x_obs[c];
+      solvers::OptimizeReport d = solvers::optimize(qp, opt.optimizer, &start);
+      if (solved(d.status) && !consistent(d.x)) d.status = solvers::OptimizeStatus::infeasible;
+      r.distance_status = solvers::to_string(d.status);
+      r.admissible_set_empty = !admissible && d.status == solvers::OptimizeStatus::infeasible;
+      if (solved(d.status)) {
+        std::vector<double> diff(nv);
+        for (std::size_t c = 0; c < nv; ++c) diff[c] = d.x[c] - x_obs[c];
+        const double dq = solvers::norm2(diff) / xnorm;
+        if (!(r.observed_distance <= dq)) r.observed_distance = dq, r.distance_method = "qp";
+      }
+    }
+    r.observed_feasible = r.observed_distance <= opt.feasibility_tol;
     r.distance_s = seconds_since(t1);
   } else {
     r.observed_feasible = r.observed_residual <= opt.feasibility_tol && r.observed_coulomb_excess <= opt.feasibility_tol;

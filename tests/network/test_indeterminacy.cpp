@@ -86,6 +86,9 @@ TEST_CASE("an unbalanced observed state is reported infeasible with its distance
   CHECK_FALSE(r.admissible_set_empty);
   CHECK(r.observed_residual > 1e-3);
   CHECK(r.observed_distance > 1e-3);
+  // Both parts: the balance-and-stress part alone is a lower bound on the distance.
+  CHECK(r.observed_distance_equality > 1e-3);
+  CHECK(r.observed_distance >= r.observed_distance_equality * (1.0 - 1e-12));
   CHECK(r.n_failed == 0);
 }
 

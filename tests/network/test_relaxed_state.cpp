@@ -38,12 +38,43 @@ TEST_CASE("a relaxed jamkit state satisfies A f = 0 to its relaxation tolerance"
   // unknowns - rank = 2 Nc - rank.
   CHECK(r.frictional.indeterminacy == 2 * r.n_contacts - r.frictional.rank);
 
-  // The indeterminacy LPs run on it without failing. (Its distance to the admissible set, from
-  // the interior-point QP, is 1e-6 to 1e-3 relative on such states: not yet understood, so not
-  // asserted here; see the note on issue 6.)
+  // Its forces are admissible (issue 6): balance and stress are met to the relaxation tolerance
+  // and no contact is outside the Coulomb cone, so the distance to the admissible set is about
+  // the equality part (1e-8 here; an independent numpy projection of such a state gives the
+  // same), far below feasibility_tol = 1e-6, although some contacts are sliding (on the cone).
+  // The interior-point QP alone said 3e-5 on this state: pushed inside the cone by its barrier.
   network::IndeterminacyOptions io;
   io.contacts = 1;
   const auto ind = network::analyze_indeterminacy(s.packing, io);
   CHECK(ind.n_failed == 0);
   CHECK_FALSE(ind.admissible_set_empty);
+  CHECK(ind.observed_feasible);
+  CHECK(ind.distance_method == "projection");
+  CHECK(ind.distance_status == "not_run");
+  CHECK(ind.observed_distance < 1e-7);
+  CHECK(ind.observed_distance >= ind.observed_distance_equality * (1.0 - 1e-9));  // same x, rounding
+  CHECK(ind.observed_distance_equality > 0.0);
+  std::int64_t sliding = 0;
+  const double mu = s.packing.friction;
+  for (const auto& c : s.packing.contacts)
+    if (c.fn > 0.0 && std::abs(c.ft) > 0.999 * mu * c.fn) ++sliding;
+  CHECK(sliding > 0);  // the case the interior-point QP got wrong is present
+
+  // The same forces judged with a smaller mu: the contacts with |ft| > mu' fn are outside the
+  // cone while balance still holds. The distance to the admissible set is at least the distance
+  // to the half-space of the worst violated Coulomb row, (|ft| - mu' fn) / sqrt(1 + mu'^2).
+  io.friction = 0.9 * mu;
+  io.distance = true;
+  const auto bad = network::analyze_indeterminacy(s.packing, io);
+  double worst = 0.0, norm_sq = 0.0;
+  for (const auto& c : s.packing.contacts)
+    if (c.fn > 0.0) worst = std::max(worst, std::abs(c.ft) - io.friction * c.fn);
+  for (const auto& c : s.packing.contacts)
+    if (c.fn > 0.0) norm_sq += c.fn * c.fn + c.ft * c.ft;  // an upper bound on |f| over A's columns
+  const double lower = worst / std::sqrt(1.0 + io.friction * io.friction) / std::sqrt(norm_sq);
+  REQUIRE(lower > 1e-4);
+  CHECK_FALSE(bad.observed_feasible);
+  CHECK_FALSE(bad.admissible_set_empty);
+  CHECK(bad.observed_distance >= lower);
+  CHECK(bad.observed_distance_equality < 1e-7);  // balance and stress are still met
 }

@@ -28,9 +28,9 @@ struct IndeterminacyOptions {
   double friction = core::kNaN; // mu override; NaN: the packing's own (must be known)
   int rattler_min_contacts = -1;  // -1: SPEC.md default for mu
   // Relative distance ||f - f*|| / ||f|| below which the observed state counts as feasible
-  // (f* its nearest admissible state); a relaxed state at tol 1e-8 sits near 1e-8.
+  // (f* its nearest admissible state); a relaxed state at tol 1e-8 sits near 1e-9..1e-8.
   double feasibility_tol = 1e-6;
-  bool distance = true;         // solve the QP for the distance of the observed state (one solve)
+  bool distance = true;         // the distance of the observed state (projection, QP if needed)
   // Ipopt: tol is the accuracy of each bound (units of <fn>): 1e-6 is plenty for widths.
   // Warm starts are off: measured on lattices, a warm-started LP took 2-10x the iterations of a
   // cold one started from the observed state (docs/benchmarks.md).
@@ -64,8 +64,17 @@ struct IndeterminacyReport {
   // / <fn>, distance to the admissible set ||f - f*|| / ||f|| and whether it is within tolerance.
   double observed_residual = core::kNaN;
   double observed_coulomb_excess = core::kNaN;
+  // Distance to the nearest admissible state found (an upper bound on the true distance; exact
+  // when the projection added no inequality) and to {balance, stress} alone (a lower bound, the
+  // minimum-norm correction over CHOLMOD). docs/rigidity.md, "Feasibility of the observed state".
   double observed_distance = core::kNaN;
-  std::string distance_status;  // OptimizeStatus of the QP ("infeasible": the set is empty)
+  double observed_distance_equality = core::kNaN;
+  std::string distance_method;  // "projection" (active-set projection) or "qp" (Ipopt); "" none
+  std::int64_t projection_rounds = -1;  // minimum-norm solves of the projection
+  std::int64_t projection_added = -1;   // inequalities it turned into equalities
+  double projection_s = core::kNaN;
+  std::string distance_status;  // OptimizeStatus of the QP ("not_run": the projection decided;
+                                // "infeasible": the admissible set is empty)
   bool observed_feasible = false;
   bool admissible_set_empty = false;
   // Sample and its results.
