@@ -8,7 +8,13 @@
 //   stress       (1/Nc) sum_c |d_c| n_a (fn n_b - ft t_b) = same for the observed state, for
 //                (a, b) = (x, x), (y, y) and the symmetric part of (x, y). The antisymmetric
 //                part is sum_c |d_c| ft / V = -sum_c xi_c ft / V once torque balance holds
-//                (|d| = r_i + r_j - xi), i.e. O(xi) and nearly dependent on A: left out;
+//                (|d| = r_i + r_j - xi), i.e. O(xi) and nearly dependent on A: left out.
+//                These three rows have one entry per contact, and in Ipopt's KKT matrix a
+//                dense row couples every unknown: MUMPS's ordering then fills. Since
+//                sum_c f_c,a (x_j - x_i)_b = sum_p x_p,b (net force on p)_a, the row minus a
+//                combination of balance rows involves only the contacts that cross the
+//                periodic boundary (StressRows::boundary, O(sqrt N) entries): the same row
+//                space, the same targets, the same LP;
 //   Coulomb      ft - mu fn <= 0 and -ft - mu fn <= 0 (the linear form of |ft| <= mu fn);
 //   bounds       fn >= 0, ft free.
 #include "jamkit/network/indeterminacy.hpp"
@@ -23,6 +29,14 @@
 #include "jamkit/solvers/min_norm.hpp"
 
 namespace jamkit::network {
+
+const char* to_string(StressRows s) {
+  switch (s) {
+    case StressRows::boundary: return "boundary";
+    case StressRows::dense: return "dense";
+  }
+  return "unknown";
+}
 
 void IndeterminacyOptions::validate() const {
   if (contacts < -1 || contacts == 0)
@@ -124,9 +138,22 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
     const double ux = m.column_kind[col] == 'n' ? nx : -tx, uy = m.column_kind[col] == 'n' ? ny : -ty;
     const double cxx = len * ux * nx, cyy = len * uy * ny, cxy = 0.5 * len * (ux * ny + uy * nx);
     const auto c = static_cast<std::int64_t>(col);
-    if (cxx != 0.0) eq.add(srow + 0, c, cxx * inv_nc);
-    if (cyy != 0.0) eq.add(srow + 1, c, cyy * inv_nc);
-    if (cxy != 0.0) eq.add(srow + 2, c, cxy * inv_nc);
+    if (opt.stress_rows == StressRows::boundary) {
+      // d = (x_j - x_i) + s with s the periodic image shift (a multiple of the box lengths, 0
+      // for a contact inside the box). The row u_a d_b minus the balance rows combined with the
+      // positions, sum_p x_p,b (A row F_a of p) = u_a (x_j - x_i)_b, leaves u_a s_b.
+      const double dx = p.x[static_cast<std::size_t>(ct.j)] - p.x[static_cast<std::size_t>(ct.i)];
+      const double dy = p.y[static_cast<std::size_t>(ct.j)] - p.y[static_cast<std::size_t>(ct.i)];
+      const double sx = -p.box.lx * std::nearbyint(dx / p.box.lx), sy = -p.box.ly * std::nearbyint(dy / p.box.ly);
+      const double bxx = ux * sx, byy = uy * sy, bxy = 0.5 * (ux * sy + uy * sx);
+      if (bxx != 0.0) eq.add(srow + 0, c, bxx * inv_nc);
+      if (byy != 0.0) eq.add(srow + 1, c, byy * inv_nc);
+      if (bxy != 0.0) eq.add(srow + 2, c, bxy * inv_nc);
+    } else {
+      if (cxx != 0.0) eq.add(srow + 0, c, cxx * inv_nc);
+      if (cyy != 0.0) eq.add(srow + 1, c, cyy * inv_nc);
+      if (cxy != 0.0) eq.add(srow + 2, c, cxy * inv_nc);
+    }
     sxx += cxx * m.forces[col], syy += cyy * m.forces[col];
     sxy += len * ux * ny * m.forces[col], syx += len * uy * nx * m.forces[col];
   }
@@ -178,6 +205,36 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
     for (std::size_t col = 0; col + 1 < nv; col += 2)
       r.observed_coulomb_excess = std::max(r.observed_coulomb_excess,
                                            (std::abs(m.forces[col + 1]) - mu * m.forces[col]) / scale);
+  // The LPs of the ranges in cone variables (frictional, opt.coulomb_as_bounds): per contact
+  // u = mu fn - ft >= 0 and v = mu fn + ft >= 0, i.e. fn = (u + v) / (2 mu), ft = (v - u) / 2.
+  // A bijective linear change of unknowns, so the same LP; but the 2 Nc Coulomb rows become
+  // simple bounds (fn >= 0 follows), which an interior-point method handles in its diagonal:
+  // no slack rows in Ipopt's KKT system (143k -> 92k rows at N = 14,200).
+  const bool cone_form = frictional && opt.coulomb_as_bounds;
+  solvers::Program cone;
+  auto to_forces = [&](const std::vector<double>& z) {  // x = T z
+    std::vector<double> x(nv);
+    for (std::size_t col = 0; col + 1 < nv; col += 2)
+      x[col] = (z[col] + z[col + 1]) / (2.0 * mu), x[col + 1] = 0.5 * (z[col + 1] - z[col]);
+    return x;
+  };
+  if (cone_form) {
+    cone.n_variables = nv;
+    cone.constraints = solvers::SparseMatrix(n_keep, static_cast<std::int64_t>(nv));
+    cone.constraints.reserve(2 * eq.triplets().size());
+    for (const auto& t : eq.triplets()) {
+      const std::int64_t row = new_row[static_cast<std::size_t>(t.row)];
+      if (row < 0) continue;
+      const std::int64_t cu = t.col - t.col % 2;  // the contact's u column; v is cu + 1
+      const bool is_fn = m.column_kind[static_cast<std::size_t>(t.col)] == 'n';
+      cone.constraints.add(row, cu, is_fn ? t.value / (2.0 * mu) : -0.5 * t.value);
+      cone.constraints.add(row, cu + 1, is_fn ? t.value / (2.0 * mu) : 0.5 * t.value);
+    }
+    cone.constraint_lower.assign(prog.constraint_lower.begin(), prog.constraint_lower.begin() + n_keep);
+    cone.constraint_upper.assign(prog.constraint_upper.begin(), prog.constraint_upper.begin() + n_keep);
+    cone.lower.assign(nv, 0.0);
+    cone.upper.assign(nv, solvers::kInf);
+  }
   // A solution must also satisfy the dropped rows (they are combinations of the kept ones
   // only if their targets are consistent): the worst equality residual over all rows.
   const double consistency_tol = 1e3 * opt.optimizer.constraint_tol + 1e-9;
@@ -309,6 +366,12 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
   r.n_failed = 0;
   r.total_iterations = 0;
   std::vector<solvers::WarmStart> previous(2);  // last solution of the min and of the max LP
+  solvers::WarmStart cone_start;                 // the observed state in cone variables
+  if (cone_form) {
+    cone_start.x.resize(nv);
+    for (std::size_t col = 0; col + 1 < nv; col += 2)
+      cone_start.x[col] = mu * x_obs[col] - x_obs[col + 1], cone_start.x[col + 1] = mu * x_obs[col] + x_obs[col + 1];
+  }
   for (std::size_t q = 0; q < sample.size(); ++q) {
     const std::size_t col = sample[q];
     const auto t3 = std::chrono::steady_clock::now();
@@ -323,15 +386,17 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
       ++r.n_failed;
     } else {
       for (int sense = 0; sense < 2; ++sense) {  // 0: min fn_k, 1: max fn_k (min -fn_k)
-        solvers::Program& lp = prog;  // same constraints every time: only c changes
+        solvers::Program& lp = cone_form ? cone : prog;  // same constraints every time: only c changes
         lp.linear.assign(nv, 0.0);
-        lp.linear[col] = sense == 0 ? 1.0 : -1.0;
+        if (cone_form) lp.linear[col] = lp.linear[col + 1] = (sense == 0 ? 1.0 : -1.0) / (2.0 * mu);
+        else lp.linear[col] = sense == 0 ? 1.0 : -1.0;
         const solvers::WarmStart& ws = previous[static_cast<std::size_t>(sense)].x.empty()
-                                           ? start : previous[static_cast<std::size_t>(sense)];
+                                           ? (cone_form ? cone_start : start) : previous[static_cast<std::size_t>(sense)];
         solvers::OptimizeReport o = solvers::optimize(lp, opt.optimizer, &ws);
-        if (solved(o.status) && !consistent(o.x)) o.status = solvers::OptimizeStatus::infeasible;
+        const std::vector<double> xs = cone_form && o.x.size() == nv ? to_forces(o.x) : o.x;
+        if (solved(o.status) && !consistent(xs)) o.status = solvers::OptimizeStatus::infeasible;
         r.total_iterations += std::max<std::int64_t>(o.iterations, 0);
-        const double value = solved(o.status) ? o.x[col] * scale : core::kNaN;
+        const double value = solved(o.status) ? xs[col] * scale : core::kNaN;
         if (sense == 0) cr.fn_min = value, cr.status_min = solvers::to_string(o.status), cr.iterations_min = o.iterations;
         else cr.fn_max = value, cr.status_max = solvers::to_string(o.status), cr.iterations_max = o.iterations;
         if (solved(o.status) && opt.optimizer.warm_start) previous[static_cast<std::size_t>(sense)] = o.warm_start();

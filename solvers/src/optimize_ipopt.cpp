@@ -270,6 +270,11 @@ OptimizeReport optimize(const Program& p, const OptimizeOptions& opt, const Warm
     o.SetStringValue("hessian_constant", "yes");
     if (opt.mehrotra) o.SetStringValue("mehrotra_algorithm", "yes");
   }
+  if (!opt.mumps_scaling) {
+    o.SetIntegerValue("mumps_permuting_scaling", 0);
+    o.SetIntegerValue("mumps_scaling", 0);
+  }
+  if (!opt.least_squares_multipliers) o.SetNumericValue("constr_mult_init_max", 0.0);
   // A start with x only is an initial point; with multipliers too (a previous report) and
   // opt.warm_start it is an Ipopt warm start (primal-dual point, small initial barrier).
   const bool has_x = start && start->x.size() == p.n_variables;

@@ -144,3 +144,32 @@ TEST_CASE("unknown friction is a user error", "[unit]") {
   p.friction = core::kNaN;
   CHECK_THROWS_AS(network::analyze_indeterminacy(p, {}), core::InputError);
 }
+
+TEST_CASE("boundary stress rows and cone variables give the ranges of the original LP", "[unit][property]") {
+  // Same LP, different representation: (stress over all contacts, Coulomb rows) against
+  // (stress over the boundary-crossing contacts, Coulomb as bounds on u = mu fn - ft and
+  // v = mu fn + ft). The optima agree to the solver's tolerance; a perturbed lattice makes
+  // the contacts differ.
+  const auto p = test::triangular_lattice(4, 4, 1e-3, 0.5);
+  network::IndeterminacyOptions o;
+  o.contacts = 8;
+  o.seed = 3;
+  o.distance = false;
+  const auto fresh = network::analyze_indeterminacy(p, o);
+  o.stress_rows = network::StressRows::dense;
+  o.coulomb_as_bounds = false;
+  const auto original = network::analyze_indeterminacy(p, o);
+  o.stress_rows = network::StressRows::boundary;
+  const auto boundary_only = network::analyze_indeterminacy(p, o);
+  REQUIRE(fresh.ranges.size() == 8);
+  REQUIRE(original.ranges.size() == 8);
+  CHECK(fresh.n_failed == 0);
+  CHECK(original.n_failed == 0);
+  CHECK(fresh.n_equalities == original.n_equalities);  // same row space
+  for (std::size_t k = 0; k < 8; ++k) {
+    CHECK(fresh.ranges[k].contact == original.ranges[k].contact);
+    CHECK(fresh.ranges[k].fn_min == Approx(original.ranges[k].fn_min).margin(1e-5 * fresh.mean_fn));
+    CHECK(fresh.ranges[k].fn_max == Approx(original.ranges[k].fn_max).margin(1e-5 * fresh.mean_fn));
+    CHECK(boundary_only.ranges[k].fn_max == Approx(original.ranges[k].fn_max).margin(1e-5 * fresh.mean_fn));
+  }
+}

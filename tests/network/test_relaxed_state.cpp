@@ -60,6 +60,23 @@ TEST_CASE("a relaxed jamkit state satisfies A f = 0 to its relaxation tolerance"
     if (c.fn > 0.0 && std::abs(c.ft) > 0.999 * mu * c.fn) ++sliding;
   CHECK(sliding > 0);  // the case the interior-point QP got wrong is present
 
+  // The reformulated LP (boundary stress rows, cone variables) and the original one give the
+  // same ranges on a real packing, to the solver's tolerance.
+  network::IndeterminacyOptions lo;
+  lo.contacts = 3;
+  lo.distance = false;
+  const auto fresh = network::analyze_indeterminacy(s.packing, lo);
+  lo.stress_rows = network::StressRows::dense;
+  lo.coulomb_as_bounds = false;
+  const auto original = network::analyze_indeterminacy(s.packing, lo);
+  REQUIRE(fresh.ranges.size() == 3);
+  REQUIRE(original.ranges.size() == 3);
+  for (std::size_t k = 0; k < 3; ++k) {
+    CHECK(fresh.ranges[k].contact == original.ranges[k].contact);
+    CHECK(fresh.ranges[k].fn_min == Approx(original.ranges[k].fn_min).margin(1e-5 * fresh.mean_fn));
+    CHECK(fresh.ranges[k].fn_max == Approx(original.ranges[k].fn_max).margin(1e-5 * fresh.mean_fn));
+  }
+
   // The same forces judged with a smaller mu: the contacts with |ft| > mu' fn are outside the
   // cone while balance still holds. The distance to the admissible set is at least the distance
   // to the half-space of the worst violated Coulomb row, (|ft| - mu' fn) / sqrt(1 + mu'^2).

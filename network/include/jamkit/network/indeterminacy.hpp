@@ -22,6 +22,17 @@
 
 namespace jamkit::network {
 
+// How the three stress equalities are written (the same constraint set either way).
+enum class StressRows {
+  // sum over contacts crossing the periodic boundary of f_c,a s_c,b (s_c the image shift, a
+  // multiple of the box lengths): the stress rows minus a combination of balance rows, exact
+  // on {A f = 0}. O(sqrt N) entries per row: Ipopt's linear algebra stays sparse.
+  boundary,
+  // sum over all contacts of f_c,a d_c,b: one entry per unknown (the definition, for checks).
+  dense,
+};
+const char* to_string(StressRows s);
+
 struct IndeterminacyOptions {
   std::int64_t contacts = 100;  // contacts sampled (-1: all); each costs two LPs
   std::uint64_t seed = 1;       // sample of contacts (splitmix64, reproducible everywhere)
@@ -30,11 +41,19 @@ struct IndeterminacyOptions {
   // Relative distance ||f - f*|| / ||f|| below which the observed state counts as feasible
   // (f* its nearest admissible state); a relaxed state at tol 1e-8 sits near 1e-9..1e-8.
   double feasibility_tol = 1e-6;
+  StressRows stress_rows = StressRows::boundary;
+  // Ranges in cone variables u = mu fn - ft, v = mu fn + ft >= 0 (the same LP with the Coulomb
+  // rows as bounds, docs/rigidity.md); false: unknowns (fn, ft) with 2 Coulomb rows per contact.
+  bool coulomb_as_bounds = true;
   bool distance = true;         // the distance of the observed state (projection, QP if needed)
   // Ipopt: tol is the accuracy of each bound (units of <fn>): 1e-6 is plenty for widths.
   // Warm starts are off: measured on lattices, a warm-started LP took 2-10x the iterations of a
-  // cold one started from the observed state (docs/benchmarks.md).
-  solvers::OptimizeOptions optimizer{.tol = 1e-7, .constraint_tol = 1e-8, .warm_start = false};
+  // cold one started from the observed state. No MUMPS scaling, no least-squares multipliers:
+  // each cost 2-4 s per LP at N = 14,200 for the same iterations (docs/benchmarks.md).
+  // Mehrotra and the adaptive barrier update are off: at N = 14,200 they made single MUMPS
+  // factorizations take minutes (the min LP), against 0.3 s per iteration with the monotone update.
+  solvers::OptimizeOptions optimizer{.tol = 1e-7, .constraint_tol = 1e-8, .warm_start = false,
+                                     .mumps_scaling = false, .least_squares_multipliers = false};
   void validate() const;        // throws core::InputError naming the field
 };
 

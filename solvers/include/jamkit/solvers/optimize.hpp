@@ -56,6 +56,13 @@ struct OptimizeOptions {
   // Mehrotra's predictor-corrector (Ipopt mehrotra_algorithm): for LPs and convex QPs only
   // (ignored with a nonlinear objective); usually far fewer iterations on LPs.
   bool mehrotra = false;
+  // MUMPS's MC64 permutation and scaling of the KKT matrix (Ipopt mumps_permuting_scaling and
+  // mumps_scaling, both automatic) before each analysis; false: none. Measured on the N = 14,200
+  // indeterminacy LP: 4 s of every solve's start (docs/benchmarks.md), the same iterations.
+  bool mumps_scaling = true;
+  // Ipopt's least-squares estimate of the initial constraint multipliers (one more KKT analysis
+  // and factorization); false: start from zero multipliers (Ipopt constr_mult_init_max = 0).
+  bool least_squares_multipliers = true;
   void validate() const;  // throws core::InputError naming the field
 };
 
