@@ -266,12 +266,9 @@ double md_pass(Simulation& s, double dt) {
   double* __restrict y = s.uy.data();
   double* __restrict vx = s.vx.data();
   double* __restrict vy = s.vy.data();
-  double* __restrict fx = s.fx.data();
-  double* __restrict fy = s.fy.data();
   const double* __restrict im = s.inv_mass.data();
   double* __restrict th = s.angle.data();
   double* __restrict om = s.omega.data();
-  double* __restrict tq = s.torque.data();
   const double* __restrict ii = s.inv_inertia.data();
   const double* __restrict r = s.radius.data();
   const Simulation::ForceParts fp = s.force_parts();
@@ -283,9 +280,9 @@ double md_pass(Simulation& s, double dt) {
 #pragma omp parallel for simd schedule(static) reduction(max : moved) if (n > kParallelMin)
   for (std::ptrdiff_t kk = 0; kk < static_cast<std::ptrdiff_t>(n); ++kk) {
     const auto k = static_cast<std::size_t>(kk);
-    fx[k] = pax[k] + pax[n + k];
-    fy[k] = pay[k] + pay[n + k];
-    const double ax = fx[k] * im[k], ay = fy[k] * im[k];
+    // fx, fy and the torque are not stored here (run_md's last step stores them): fewer bytes
+    // per step, which is what the large-N throughput is bound by.
+    const double ax = (pax[k] + pax[n + k]) * im[k], ay = (pay[k] + pay[n + k]) * im[k];
     vx[k] += h * ax;
     vy[k] += h * ay;
     vx[k] += h * ax;
@@ -293,8 +290,7 @@ double md_pass(Simulation& s, double dt) {
     x[k] += dt * vx[k];
     y[k] += dt * vy[k];
     if constexpr (Rot) {
-      tq[k] = r[k] * (pat[k] + pat[n + k]);
-      const double al = tq[k] * ii[k];
+      const double al = r[k] * (pat[k] + pat[n + k]) * ii[k];
       om[k] += h * al;
       om[k] += h * al;
       th[k] += dt * om[k];
