@@ -150,6 +150,8 @@ const std::vector<Key>& keys() {
                [](Scene& s, double v) { s.protocol.target_mean_overlap = v; }),
       real_key("protocol", "first_mean_overlap", 0.0, true, 1.0, false,
                [](Scene& s, double v) { s.protocol.first_mean_overlap = v; }),
+      real_key("protocol", "first_state_max_overlap", 0.0, false, 1.0, false,
+               [](Scene& s, double v) { s.protocol.first_state_max_overlap = v; }),
       int_key("protocol", "states_per_decade", 1, 1000,
               [](Scene& s, std::int64_t v) { s.protocol.states_per_decade = static_cast<int>(v); }),
       enum_key<Relaxer>("protocol", "relaxer", {{"fire", Relaxer::fire}, {"damped", Relaxer::damped}},
@@ -186,6 +188,11 @@ void cross_check(const Scene& s, const toml::table& root, const Source& src) {
     fail_at("protocol", "first_mean_overlap",
             fmt::format("must not exceed protocol.target_mean_overlap = {}",
                         s.protocol.target_mean_overlap));
+  if (s.protocol.first_state_max_overlap > 0.0 &&
+      s.protocol.first_state_max_overlap < s.protocol.first_mean_overlap)
+    fail_at("protocol", "first_state_max_overlap",
+            fmt::format("must be 0 (off) or at least protocol.first_mean_overlap = {}",
+                        s.protocol.first_mean_overlap));
 }
 
 }  // namespace

@@ -168,8 +168,12 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     // A trial clearly past the target window (1.5x its upper edge, judged at a coarse residual)
     // is rejected without relaxing it to tol: near jamming that relaxation can take 10^5 steps
     // only to be thrown away. A tiny step is always relaxed fully: it is stored in any case.
+    // The first state may be accepted anywhere up to first_state_max_overlap (if set): such a
+    // trial must be relaxed fully.
+    const bool first_state = rep.states_stored == 0 && writer.n_states() == 0;
+    const double cap = first_state ? pr.first_state_max_overlap : 0.0;
     RelaxOptions rt = ro;
-    if (!tiny_step) rt.overshoot_overlap = 1.5 * target * window;
+    if (!tiny_step) rt.overshoot_overlap = std::max(1.5 * target * window, 1.5 * cap);
     RelaxReport r = relax(trial, rt);
     ++rep.relaxations;
     ++relaxations_total;
@@ -195,7 +199,10 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
       continue;
     }
     const double xi = r.mean_overlap;
-    if ((r.termination == "overshoot" || xi > target * window) && !tiny_step) {
+    const bool accept_first = cap > 0.0 && r.termination == "converged" && xi >= target / window && xi <= cap;
+    if (accept_first)  // stored as it is; the grid continues above it
+      while (k_next < last_k && grid(k_next + 1) <= xi * window) ++k_next;
+    if ((r.termination == "overshoot" || xi > target * window) && !tiny_step && !accept_first) {
       // Overshoot: undo the step and take a smaller one.
       ++rep.rejected_steps;
       log("rejected");
@@ -212,7 +219,7 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     }
     const double new_slope = jammed ? (xi - xi_c) / dphi : xi / dphi;
     if (new_slope > 0.0) slope = new_slope;
-    if (xi >= target / window || tiny_step) {
+    if (xi >= target / window || tiny_step || accept_first) {
       log("stored");
       core::Packing p = trial.to_packing();
       core::StateInfo info;

@@ -65,6 +65,8 @@ const BadScene kBad[] = {
     {"[contact]\nlaw = \"hooke\"\n", "contact.law", "\"hooke\"", 2},
     {"[contact]\nfriction = nan\n", "contact.friction", "nan", 2},
     {"[contact]\nkn = inf\n", "contact.kn", "inf", 2},
+    {"[protocol]\nfirst_state_max_overlap = 1e-7\n", "protocol.first_state_max_overlap", "1e-7", 2},  // below first_mean_overlap
+    {"[protocol]\nfirst_state_max_overlap = -1\n", "protocol.first_state_max_overlap", "-1", 2},
 };
 }  // namespace
 

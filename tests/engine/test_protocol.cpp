@@ -239,3 +239,30 @@ TEST_CASE("overshoot: a relaxation past the wanted overlap ends at the coarse re
   o.overshoot_overlap = 2.0 * rf.mean_overlap;
   CHECK(engine::relax(again, o).termination == "converged");
 }
+
+TEST_CASE("first_state_max_overlap: the first jammed state is stored where it lands", "[engine][protocol]") {
+  test::TempDir dir;
+  core::Scene s = core::parse_scene(tiny_scene(0.5, "linear", 1e-6), "tiny.toml");
+  s.protocol.first_state_max_overlap = 1e-3;  // the whole range: the first jammed state found
+  s.protocol.target_mean_overlap = 1e-3;
+  const std::string path = dir.file("run.h5");
+  const engine::GenerateReport r = run(s, path);
+  CHECK(r.termination == "target_reached");
+  core::RunReader reader(path);
+  REQUIRE(reader.n_states() >= 1);
+  const double window = std::pow(10.0, 0.25 / s.protocol.states_per_decade);
+  double last = 0.0;
+  for (std::size_t k = 0; k < reader.n_states(); ++k) {
+    const core::StoredState st = reader.read_state(k);
+    CHECK(st.info.max_residual <= s.protocol.tol);
+    CHECK(st.info.mean_overlap > last);
+    if (k == 0) {
+      CHECK(st.info.mean_overlap >= s.protocol.first_mean_overlap / window);
+      CHECK(st.info.mean_overlap <= s.protocol.first_state_max_overlap);
+    } else {  // later states on the grid first * 10^(g / states_per_decade)
+      const double g = std::log10(st.info.mean_overlap / s.protocol.first_mean_overlap) * s.protocol.states_per_decade;
+      CHECK(std::abs(g - std::round(g)) <= 0.25 + 1e-9);
+    }
+    last = st.info.mean_overlap;
+  }
+}

@@ -44,6 +44,11 @@ struct ProtocolParams {
   double tol = 1e-8;                  // relaxed: max|F_i| <= tol <fn> and max|tau_i|/r_i <= tol <fn>
   double target_mean_overlap = 1e-2;  // stop once <xi_n> exceeds this
   double first_mean_overlap = 1e-6;   // first stored jammed state at about this <xi_n>
+  // 0: the first stored state must land within a quarter grid spacing of first_mean_overlap.
+  // > 0: the first jammed state found with first_mean_overlap <= <xi_n> <= this is stored as it
+  // is and the grid continues above it (with friction phi_J moves with every relaxation below
+  // jamming, so hitting a narrow window can take many trials; see docs/engine.md).
+  double first_state_max_overlap = 0.0;
   int states_per_decade = 8;          // stored states per decade of <xi_n>
   Relaxer relaxer = Relaxer::fire;    // path-dependent with friction: part of the physics
   double dt = 0.0;                    // MD timestep; 0 = automatic from stiffest contact, lightest disk
