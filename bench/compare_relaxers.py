@@ -19,7 +19,6 @@ import os
 import re
 import sys
 
-import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -27,14 +26,6 @@ import engine_study as es  # noqa: E402
 
 MOBILIZED = 0.99  # eta above this is fully mobilized (jamkit analyze's default)
 
-
-def by_grid(run, states):
-    out = {}
-    with h5py.File(run) as h:
-        for s in states:
-            a = h["states"][str(s["state"])].attrs
-            out[int(a["grid_index"]) if "grid_index" in a else int(s["state"])] = s
-    return out
 
 
 def eta_summary(s):
@@ -57,7 +48,7 @@ def tv_distance(a, b):
 def run_one(scene, overrides, workdir, name, threads):
     r = es.generate(es.scene_with(scene, overrides), workdir, name, threads)
     r["stored"] = es.state_attrs(r["path"])
-    r["grid"] = by_grid(r["path"], es.analyze(r["path"], workdir, hist=True))
+    r["grid"] = es.by_grid(r["path"], es.analyze(r["path"], workdir, hist=True))
     print(f"#   {name}: {r['states']} states, {r['md_steps']} MD steps, {r['wall_s']:.1f} s wall, "
           f"{r['cpu_s']:.1f} s CPU, exit {r['exit_code']}", flush=True)
     return r

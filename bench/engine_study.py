@@ -156,6 +156,17 @@ def analyze(run, workdir, hist=False):
     return states
 
 
+def by_grid(run, states):
+    """Analysis objects keyed by the state's grid index (stored attribute; index if absent)."""
+    import h5py
+    out = {}
+    with h5py.File(run) as h:
+        for s in states:
+            a = h["states"][str(s["state"])].attrs
+            out[int(a["grid_index"]) if "grid_index" in a else int(s["state"])] = s
+    return out
+
+
 def state_attrs(run):
     """Per stored state: steps, wall_s and max_residual as the engine recorded them."""
     import h5py

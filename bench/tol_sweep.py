@@ -32,15 +32,6 @@ OBS = [  # key in the analyze JSON, column title, relative?
 ]
 
 
-def by_grid(run, states):
-    """Analysis objects keyed by the state's grid index (stored attribute; index if absent)."""
-    out = {}
-    with h5py.File(run) as h:
-        for s in states:
-            a = h["states"][str(s["state"])].attrs
-            out[int(a["grid_index"]) if "grid_index" in a else int(s["state"])] = s
-    return out
-
 
 def deltas(a, ref):
     """Per matched grid index: the change of each observable of a against ref."""
@@ -149,7 +140,7 @@ def main():
         o[("protocol", "tol")] = tol
         r = es.generate(es.scene_with(args.scene, o), args.workdir, f"tol{tol:.0e}", args.threads)
         r["stored"] = es.state_attrs(r["path"])
-        r["grid"] = by_grid(r["path"], es.analyze(r["path"], args.workdir))
+        r["grid"] = es.by_grid(r["path"], es.analyze(r["path"], args.workdir))
         runs[tol] = r
         print(f"#   tol {tol:.0e}: {r['states']} states, {r['md_steps']} MD steps, {r['wall_s']:.1f} s wall, "
               f"{r['cpu_s']:.1f} s CPU, exit {r['exit_code']}", flush=True)
@@ -173,7 +164,7 @@ def main():
         o[("protocol", "tol")] = 1e-8
         r = es.generate(es.scene_with(args.scene, o), args.workdir, f"seed{seed}", args.threads)
         r["stored"] = es.state_attrs(r["path"])
-        r["grid"] = by_grid(r["path"], es.analyze(r["path"], args.workdir))
+        r["grid"] = es.by_grid(r["path"], es.analyze(r["path"], args.workdir))
         seed_row = (seed, r)
         print(f"#   seed {seed}, tol 1e-8: {r['states']} states, {r['md_steps']} MD steps, {r['wall_s']:.1f} s wall",
               flush=True)
