@@ -89,6 +89,10 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
   ro.dt = automatic_dt(scene, current.min_mass(), current.max_radius());
   ro.max_steps = pr.max_relax_steps;
   ro.unjammed_overlap = 1e-3 * pr.first_mean_overlap;
+  // Earlier: overlaps a decade below the first stored state with fewer contacts than a rigid
+  // packing (z_iso = 3 frictional, 4 frictionless) with up to 20% rattlers could carry.
+  ro.unjammed_mean_overlap = 1e-1 * pr.first_mean_overlap;
+  ro.unjammed_coordination = 0.8 * (scene.contact.friction > 0.0 ? 3.0 : 4.0);
   ro.stop = options.stop;
   rep.dt = ro.dt;
 

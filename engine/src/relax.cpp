@@ -189,7 +189,10 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
   for (;;) {
     const ContactSums& c = sim.sums();
     const double fn = c.mean_fn();
-    if (c.n_contacts == 0 || c.max_overlap <= o.unjammed_overlap) {
+    const bool few_contacts = 2.0 * static_cast<double>(c.n_contacts) <
+                              o.unjammed_coordination * static_cast<double>(sim.size());
+    if (c.n_contacts == 0 || c.max_overlap <= o.unjammed_overlap ||
+        (few_contacts && c.mean_overlap() <= o.unjammed_mean_overlap)) {
       // Unjammed: no forces left to balance. Without contacts, wait for the motion to stop.
       if (c.n_contacts > 0 || q.kinetic <= 1e-30 * static_cast<double>(sim.size())) return finish("unjammed");
     } else if (fn > 0.0) {
@@ -238,6 +241,8 @@ void RelaxOptions::validate() const {
   if (!(drag >= 0.0)) bad("drag", drag, "must be >= 0");
   if (max_steps < 0) bad("max_steps", static_cast<double>(max_steps), "must be >= 0");
   if (!(unjammed_overlap >= 0.0)) bad("unjammed_overlap", unjammed_overlap, "must be >= 0");
+  if (!(unjammed_mean_overlap >= 0.0)) bad("unjammed_mean_overlap", unjammed_mean_overlap, "must be >= 0");
+  if (!(unjammed_coordination >= 0.0)) bad("unjammed_coordination", unjammed_coordination, "must be >= 0");
   if (!(overshoot_overlap > 0.0)) bad("overshoot_overlap", overshoot_overlap, "must be > 0");
   if (!(overshoot_tol > 0.0)) bad("overshoot_tol", overshoot_tol, "must be > 0");
 }

@@ -32,6 +32,11 @@ struct RelaxOptions {
   double drag = 0.1;             // damped dynamics: background drag per unit mass [1/time]
   long max_steps = 2000000;      // cap; a relaxation that hits it ends with "max_steps"
   double unjammed_overlap = 0.0; // max overlap below which the packing counts as unjammed [rbar]
+  // Also unjammed, earlier: <xi_n> below unjammed_mean_overlap with a coordination 2 Nc / N
+  // below unjammed_coordination (fewer contacts than any rigid packing with that many
+  // rattlers has). 0 = off. Near phi_J the last decades of overlap drain slowly (10^5 steps).
+  double unjammed_mean_overlap = 0.0;
+  double unjammed_coordination = 0.0;
   // Early rejection for the protocol: once the residual is below overshoot_tol (coarse, relative
   // as tol) and <xi_n> is still above overshoot_overlap, the relaxation ends with "overshoot"
   // (the state is jammed well beyond where the protocol wants it: relaxing it to tol would be
