@@ -266,3 +266,34 @@ TEST_CASE("first_state_max_overlap: the first jammed state is stored where it la
     last = st.info.mean_overlap;
   }
 }
+
+TEST_CASE("unjammed early by mean overlap and coordination; jammed packings are not", "[engine][unit]") {
+  core::Scene s = core::parse_scene(tiny_scene(0.5), "tiny.toml");
+  const core::Packing start = engine::GenerateStart::from_scene(s).packing;
+  engine::RelaxOptions o;
+  o.tol = 1e-8;
+  o.unjammed_overlap = 1e-9;
+  auto relax_at = [&](double phi, const engine::RelaxOptions& opt) {
+    engine::Simulation sim(start, s.contact);
+    sim.compress_to(phi);
+    engine::RelaxOptions oo = opt;
+    oo.dt = engine::automatic_dt(s, sim.min_mass(), sim.max_radius());
+    return engine::relax(sim, oo);
+  };
+  // Below jamming (phi 0.72 < phi_J ~ 0.80): unjammed either way, earlier with the new test.
+  const engine::RelaxReport strict = relax_at(0.72, o);
+  engine::RelaxOptions early = o;
+  early.unjammed_mean_overlap = 1e-7;
+  early.unjammed_coordination = 2.4;
+  const engine::RelaxReport fast = relax_at(0.72, early);
+  REQUIRE(strict.termination == "unjammed");
+  CHECK(strict.max_overlap <= 1e-9);
+  CHECK(fast.termination == "unjammed");
+  CHECK(fast.mean_overlap <= 1e-7);
+  CHECK(2.0 * static_cast<double>(fast.n_contacts) < 2.4 * 64.0);
+  CHECK(fast.steps <= strict.steps);
+  // Above jamming the criterion must not fire: the packing relaxes to tol.
+  const engine::RelaxReport jammed = relax_at(0.86, early);
+  CHECK(jammed.termination == "converged");
+  CHECK(jammed.max_force_residual <= 1e-8);
+}
