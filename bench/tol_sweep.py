@@ -114,7 +114,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scene", default=os.path.join(es.ROOT, "data", "scenes", "default.toml"))
     ap.add_argument("--tols", default="1e-4,1e-5,1e-6,1e-7,1e-8,1e-9",
-                    help="comma-separated; 1e-10 is below the rounding floor near jamming at N = 1000 (see docs)")
+                    help="comma-separated, loosest first; the last is the reference")
     ap.add_argument("--finish-max-steps", type=int, default=200000,
                     help="protocol.max_relax_steps of the re-relaxations to the tightest tol")
     ap.add_argument("--n", type=int, default=0, help="override system.n_particles (0: the scene's)")
@@ -149,10 +149,11 @@ def main():
     with h5py.File(runs[ref_tol]["path"]) as h:
         a = h["states"]["0"].attrs if "0" in h["states"] else None
         if a is not None:
-            # Positions are doubles of size up to L: they resolve an equilibrium only to eps L, so
-            # forces to kn eps L (linear law) and relative residuals to about eps L / <fn>.
-            floor = 2.0 ** -52 * max(float(a["Lx"]), float(a["Ly"])) / float(a["mean_fn"])
-            print(f"# rounding floor of the residual at the first state (eps L / <fn>, kn = 1): {floor:.1e}")
+            # The engine integrates displacements since the last neighbour-list build, so the
+            # residual's floor is the rounding of the overlap xi = r_i + r_j - |d| (~eps 2 rbar
+            # per contact), relative to <fn> = kn <xi_n> (linear law, kn = 1).
+            floor = 2.0 ** -52 * 2.0 / float(a["mean_fn"])
+            print(f"# rounding floor of the residual at the first state (eps 2 rbar / <fn>, kn = 1): {floor:.1e}")
 
     seed_row = None
     if not args.no_seed_row:
