@@ -17,6 +17,17 @@ std::size_t internal_index(const engine::Simulation& s, int label) {
   return s.size();
 }
 
+// Two unit disks on the line y = y0 of an lx x ly box, at x = xa and xb.
+core::Packing disks_on_a_line(double lx, double ly, double xa, double xb, double y0) {
+  core::Packing p;
+  p.box = {lx, ly};
+  p.x = {xa, xb};
+  p.y = {y0, y0};
+  p.radius = {1.0, 1.0};
+  p.angle = {0.0, 0.0};
+  return p;
+}
+
 struct Collision {
   double contact_time = 0.0;  // time with fn > 0
   double restitution = 0.0;   // |separation speed| / approach speed
@@ -190,12 +201,7 @@ TEST_CASE("contacts exactly at touching carry no force", "[engine][unit]") {
 
 TEST_CASE("small box falls back to all pairs with the minimum image", "[engine][unit]") {
   // Box of 5 x 5 with r_max = 1: fewer than 3 cells. The pair straddles the boundary.
-  core::Packing p;
-  p.box = {5.0, 5.0};
-  p.x = {0.5, 4.4};
-  p.y = {2.0, 2.0};
-  p.radius = {1.0, 1.0};
-  p.angle = {0.0, 0.0};
+  const core::Packing p = disks_on_a_line(5.0, 5.0, 0.5, 4.4, 2.0);
   engine::Simulation s(p, test::contact(core::ContactLaw::linear, 0.5, 0.0, 0.0));
   s.compute_forces(0.0);
   const double xi = 2.0 - 1.1;  // minimum-image distance 1.1
@@ -210,12 +216,7 @@ TEST_CASE("displacements far smaller than the ulp of the box coordinate are reso
   // last build, so the normal force changes by kn * 1e-14 (to the ~4e-16 rounding of the
   // O(1) pair distance): near jamming (<xi_n> ~ 1e-6) this is what lets the relative residual
   // go below 1e-8 in a large box.
-  core::Packing p;
-  p.box = {1000.0, 1000.0};
-  p.x = {900.0, 901.999};
-  p.y = {500.0, 500.0};
-  p.radius = {1.0, 1.0};
-  p.angle = {0.0, 0.0};
+  const core::Packing p = disks_on_a_line(1000.0, 1000.0, 900.0, 901.999, 500.0);
   engine::Simulation s(p, test::contact(core::ContactLaw::linear, 0.5, 0.0, 0.0));
   s.compute_forces(0.0);
   const std::size_t a = internal_index(s, 0), b = internal_index(s, 1);
