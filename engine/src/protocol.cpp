@@ -174,7 +174,7 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     // only to be thrown away. A tiny step is always relaxed fully: it is stored in any case.
     // The first state may be accepted anywhere up to first_state_max_overlap (if set): such a
     // trial must be relaxed fully.
-    const bool first_state = rep.states_stored == 0 && writer.n_states() == 0;
+    const bool first_state = writer.n_states() == 0;
     const double cap = first_state ? pr.first_state_max_overlap : 0.0;
     RelaxOptions rt = ro;
     if (!tiny_step) rt.overshoot_overlap = std::max(1.5 * target * window, 1.5 * cap);

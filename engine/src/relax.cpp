@@ -79,7 +79,7 @@ double pre_step(Simulation& s, double dt, bool reset, double dt_prev, double a, 
   return moved;
 }
 
-// Assembles each particle's force and torque from the pair pass (Simulation::force_on), then
+// Assembles each particle's force and torque from the pair pass (Simulation::force_parts: A + B), then
 // the second half kick and the block reductions, in one pass over the particles.
 template <bool Rot>
 Sums post_step(Simulation& s, double dt, double drag, std::vector<Sums>& blocks) {

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstddef>
 #include <numbers>
-#include <type_traits>
 #include <utility>
 
 #include <fmt/format.h>
@@ -362,11 +361,7 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
     for (std::size_t k = 0; k < n; ++k) old_of[static_cast<std::size_t>(fill[cell_of[k]]++)] = static_cast<std::int32_t>(k);
     auto permute = [&](auto& v) {
       if (v.empty()) return;
-      auto& tmp = [&]() -> auto& {
-        if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::vector<double>>) return scratch_d_;
-        else return scratch_i_;
-      }();
-      tmp.assign(v.begin(), v.end());
+      const auto tmp = v;
       for (std::size_t k = 0; k < n; ++k) v[k] = tmp[static_cast<std::size_t>(old_of[k])];
     };
     permute(x0_), permute(y0_), permute(vx), permute(vy), permute(fx), permute(fy);
@@ -490,7 +485,7 @@ std::size_t Simulation::memory_bytes() const {
   add(radius), add(inv_mass), add(inv_inertia), add(label);
   add(pi_), add(pj_), add(jslot_), add(cx_), add(cy_), add(hx_), add(hy_);
   add(acc_x_), add(acc_y_), add(acc_t_), add(block_first_), add(block_next_first_), add(istart_);
-  add(scratch_i_), add(scratch_d_), add(x0_), add(y0_);
+  add(x0_), add(y0_);
   add(block_fn_), add(block_ov_), add(block_max_), add(block_nc_);
   return b;
 }

@@ -142,8 +142,6 @@ class Simulation {
   // next_first_[2b], [2b+1]: the particles whose B part block b writes.
   std::vector<std::int32_t> block_first_, block_next_first_;
   std::vector<std::int32_t> istart_;
-  std::vector<std::int32_t> scratch_i_;  // rebuild workspace (reused, no allocation per build)
-  std::vector<double> scratch_d_;
   std::vector<double> x0_, y0_;          // positions at the last build, wrapped    // positions at the last build
   std::vector<double> block_fn_, block_ov_, block_max_;
   std::vector<std::int64_t> block_nc_;
