@@ -1,5 +1,5 @@
 // jamkit indeterminacy — admissible ranges of fn for a seeded sample of contacts of a stored
-// state or a LAMMPS snapshot, as LPs solved with Ipopt (network::analyze_indeterminacy).
+// state or a LAMMPS snapshot, as LPs (network::analyze_indeterminacy): interior point over CHOLMOD or Ipopt.
 //
 //   jamkit indeterminacy run.h5 --state 3 --contacts 100
 //   jamkit indeterminacy --lammps-atoms atoms.dump --lammps-contacts contacts.dump --mu 0.5 --contacts 3
@@ -20,21 +20,26 @@ nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : 
 }  // namespace
 
 Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
-  auto* cmd = app.add_subcommand("indeterminacy", "Admissible force ranges of sampled contacts (Ipopt)");
+  auto* cmd = app.add_subcommand("indeterminacy", "Admissible force ranges of sampled contacts (LPs: interior point over CHOLMOD, or Ipopt)");
   struct Opts {
     PackingInputArgs in;  // run file + --state, or LAMMPS dumps; --mu
     std::string json;
     std::int64_t contacts = 100;
     std::uint64_t seed = 1;
-    double tol = 1e-7;
+    double tol = core::kNaN;  // the solver's default
+    std::string solver = "ipm";
+    int threads = 0;
     bool warm_start = false;
   };
   auto o = std::make_shared<Opts>();
   add_packing_input_options(*cmd, o->in);
   cmd->add_option("--contacts", o->contacts, "Contacts to sample (-1: all; two LPs each)");
   cmd->add_option("--seed", o->seed, "Seed of the contact sample");
-  cmd->add_option("--tol", o->tol, "Ipopt tolerance (units of <fn>)");
-  cmd->add_flag("--warm-start", o->warm_start, "Start each LP from the previous solution (default: from the observed state)");
+  cmd->add_option("--solver", o->solver, "LP solver of the ranges: ipm (interior point over CHOLMOD) or ipopt")
+      ->capture_default_str();
+  cmd->add_option("--threads", o->threads, "ipm: contacts solved in parallel (0: all cores)");
+  cmd->add_option("--tol", o->tol, "LP tolerance in units of <fn> (default: ipm 1e-6, ipopt 1e-7)");
+  cmd->add_flag("--warm-start", o->warm_start, "Ipopt: start each LP from the previous solution (default: from the observed state)");
   cmd->add_option("--json", o->json, "Write the full report, one entry per contact, as JSON");
   return [o, &g] {
     o->in.validate();
@@ -43,16 +48,24 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     opt.contacts = o->contacts;
     opt.seed = o->seed;
     opt.friction = o->in.mu;
-    opt.optimizer.tol = o->tol;
+    try {
+      opt.range_solver = network::parse_range_solver(o->solver);
+    } catch (const core::InputError& e) {
+      throw core::InputError("command line", 0, "--solver", e.value(), e.rule());
+    }
+    if (!std::isnan(o->tol)) (opt.range_solver == network::RangeSolver::ipm ? opt.lp.tol : opt.optimizer.tol) = o->tol;
+    opt.threads = o->threads;
     opt.optimizer.warm_start = o->warm_start;
     opt.optimizer.verbose = g.verbose;
+    opt.lp.verbose = g.verbose;
     if (std::isnan(opt.friction) && std::isnan(s.packing.friction))
       throw core::InputError(s.source, 0, "friction", "nan", "not recorded in the run: give --mu");
     try {
       opt.validate();
     } catch (const core::InputError& e) {  // name the flag the user typed
       const std::string flag = e.field() == "contacts" ? "--contacts" : e.field() == "friction" ? "--mu"
-                               : e.field() == "optimize.tol" ? "--tol" : e.field();
+                               : e.field() == "optimize.tol" || e.field() == "lp.tol" ? "--tol"
+                               : e.field() == "threads" ? "--threads" : e.field();
       throw core::InputError("command line", 0, flag, e.value(), e.rule());
     }
     core::Progress bar("indeterminacy", opt.contacts > 0 ? static_cast<std::size_t>(opt.contacts) : 0, g.verbosity());
@@ -70,8 +83,9 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
                  r.admissible_set_empty ? "admissible set EMPTY" : r.observed_feasible ? "feasible" : "NOT feasible");
       fmt::print("mean relative width (max - min)/fn: weak {:.4f} ({}), strong {:.4f} ({}), all {:.4f}\n",
                  r.mean_relative_width_weak, r.n_weak, r.mean_relative_width_strong, r.n_strong, r.mean_relative_width);
-      fmt::print("Ipopt tol {:.1e}, warm start {}: {:.2f} s per contact, {:.2f} s total ({} iterations)\n",
-                 r.optimizer_tol, r.warm_start ? "on" : "off", r.mean_range_s, r.total_s, r.total_iterations);
+      fmt::print("{} tol {:.1e}{}, {} thread{}: {:.2f} s per contact, {:.2f} s total ({} iterations)\n", r.range_solver,
+                 r.optimizer_tol, r.range_solver == "ipopt" ? (r.warm_start ? ", warm start on" : ", warm start off") : "",
+                 r.threads, r.threads == 1 ? "" : "s", r.mean_range_s, r.total_s, r.total_iterations);
       if (g.verbose)
         for (const auto& c : r.ranges)
           fmt::print("  contact {:>7} ({:>6},{:>6}) fn {:.4e}: [{:.4f}, {:.4f}] x fn  {} {}\n", c.contact, c.i, c.j,
@@ -105,6 +119,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
           {"mean_relative_width_weak", number(r.mean_relative_width_weak)},
           {"mean_relative_width_strong", number(r.mean_relative_width_strong)},
           {"mean_relative_width", number(r.mean_relative_width)}, {"optimizer_tol", r.optimizer_tol},
+          {"range_solver", r.range_solver}, {"threads", r.threads}, {"analyse_s", number(r.analyse_s)},
           {"warm_start", r.warm_start}, {"build_s", number(r.build_s)}, {"distance_s", number(r.distance_s)},
           {"ranges_s", number(r.ranges_s)}, {"mean_range_s", number(r.mean_range_s)}, {"total_s", number(r.total_s)},
           {"total_iterations", r.total_iterations}, {"ranges", ranges}};

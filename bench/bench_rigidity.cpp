@@ -77,6 +77,7 @@ int main(int argc, char** argv) {
     for (int variant : variants) {  // 0: warm start, 1: cold, 2: cold + Mehrotra
       const bool warm = variant == 0;
       network::IndeterminacyOptions o;
+      o.range_solver = network::RangeSolver::ipopt;  // this sweep is of Ipopt's options
       o.contacts = contacts;
       o.seed = 3;
       o.optimizer.tol = tol;

@@ -7,4 +7,4 @@ add_library(jamkit_network
 )
 add_library(jamkit::network ALIAS jamkit_network)
 target_include_directories(jamkit_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(jamkit_network PUBLIC jamkit::core jamkit::solvers PRIVATE fmt::fmt jamkit_warnings)
+target_link_libraries(jamkit_network PUBLIC jamkit::core jamkit::solvers PRIVATE fmt::fmt OpenMP::OpenMP_CXX jamkit_warnings)

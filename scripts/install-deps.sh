@@ -6,9 +6,12 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libsuitesparse-dev coinor-libipopt-dev libgsl-dev libhdf5-dev
+  libopenblas0-openmp
   catch2 libcli11-dev libtomlplusplus-dev libfmt-dev nlohmann-json3-dev
   python3 python3-numpy python3-h5py python3-matplotlib
 )
+# libopenblas0-openmp: an optimized BLAS under CHOLMOD/SPQR/MUMPS (Debian alternatives pick it
+# over the reference BLAS); its OpenMP build runs serially inside our own parallel regions.
 # Optional peers for benchmarks (not needed to build or test): lammps.
 if [[ "${1:-}" == "--with-bench" ]]; then packages+=(lammps hyperfine); fi
 

@@ -43,6 +43,7 @@ jamkit_add_tests(jamkit_solvers_tests
     solvers/test_rank.cpp
     solvers/test_optimize.cpp
     solvers/test_min_norm.cpp
+    solvers/test_linear_program.cpp
   LIBS jamkit::solvers)
 
 jamkit_add_tests(jamkit_report_tests

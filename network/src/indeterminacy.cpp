@@ -22,6 +22,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <memory>
+
+#include <omp.h>
 
 #include "jamkit/core/error.hpp"
 #include "jamkit/network/rattlers.hpp"
@@ -38,6 +42,20 @@ const char* to_string(StressRows s) {
   return "unknown";
 }
 
+const char* to_string(RangeSolver s) {
+  switch (s) {
+    case RangeSolver::ipm: return "ipm";
+    case RangeSolver::ipopt: return "ipopt";
+  }
+  return "unknown";
+}
+
+RangeSolver parse_range_solver(const std::string& name) {
+  if (name == "ipm") return RangeSolver::ipm;
+  if (name == "ipopt") return RangeSolver::ipopt;
+  throw core::InputError("", 0, "range_solver", name, "must be ipm or ipopt");
+}
+
 void IndeterminacyOptions::validate() const {
   if (contacts < -1 || contacts == 0)
     throw core::InputError("", 0, "contacts", std::to_string(contacts), "must be > 0 (-1: all)");
@@ -47,7 +65,12 @@ void IndeterminacyOptions::validate() const {
     throw core::InputError("", 0, "feasibility_tol", core::format_value(feasibility_tol), "must be finite and > 0");
   if (rattler_min_contacts < -1)
     throw core::InputError("", 0, "rattler_min_contacts", std::to_string(rattler_min_contacts), "must be >= 0 (-1: default)");
+  if (threads < 0)
+    throw core::InputError("", 0, "threads", std::to_string(threads), "must be >= 0 (0: all cores)");
   optimizer.validate();
+  lp.validate();
+  if (range_solver == RangeSolver::ipm && !coulomb_as_bounds)
+    throw core::InputError("", 0, "range_solver", "ipm", "needs coulomb_as_bounds (the standard form)");
 }
 
 namespace {
@@ -81,7 +104,8 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
   r.friction = mu;
   r.seed = opt.seed;
   r.n_requested = opt.contacts;
-  r.optimizer_tol = opt.optimizer.tol;
+  r.range_solver = to_string(opt.range_solver);
+  r.optimizer_tol = opt.range_solver == RangeSolver::ipm ? opt.lp.tol : opt.optimizer.tol;
   r.warm_start = opt.optimizer.warm_start;
   RattlerOptions ropt = default_rattler_options(mu);
   if (opt.rattler_min_contacts >= 0) ropt.min_contacts = opt.rattler_min_contacts;
@@ -236,12 +260,21 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
     cone.upper.assign(nv, solvers::kInf);
   }
   // A solution must also satisfy the dropped rows (they are combinations of the kept ones
-  // only if their targets are consistent): the worst equality residual over all rows.
+  // only if their targets are consistent): the worst equality residual over all rows, each
+  // relative to 1 + sum_k |e_rk x_k| (a dropped row is a sum of thousands of kept rows: their
+  // residuals add up, ~1e-9 each for a converged LP, ~1e-5 in the sum at N = 14,200).
   const double consistency_tol = 1e3 * opt.optimizer.constraint_tol + 1e-9;
+  const solvers::CscMatrix eq_csc = eq.to_csc();
   auto consistent = [&](const std::vector<double>& x) {
-    const std::vector<double> ex = eq.multiply(x);
+    std::vector<double> ex(eq_target.size(), 0.0), mag(eq_target.size(), 0.0);
+    for (std::int64_t c = 0; c < eq_csc.cols; ++c)
+      for (auto k = eq_csc.col_start[static_cast<std::size_t>(c)]; k < eq_csc.col_start[static_cast<std::size_t>(c) + 1]; ++k) {
+        const double v = eq_csc.value[static_cast<std::size_t>(k)] * x[static_cast<std::size_t>(c)];
+        const auto row = static_cast<std::size_t>(eq_csc.row_index[static_cast<std::size_t>(k)]);
+        ex[row] += v, mag[row] += std::abs(v);
+      }
     double worst = 0.0;
-    for (std::size_t k = 0; k < ex.size(); ++k) worst = std::max(worst, std::abs(ex[k] - eq_target[k]));
+    for (std::size_t k = 0; k < ex.size(); ++k) worst = std::max(worst, std::abs(ex[k] - eq_target[k]) / (1.0 + mag[k]));
     return worst <= consistency_tol;
   };
   r.build_s = seconds_since(t0);
@@ -372,10 +405,15 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
     for (std::size_t col = 0; col + 1 < nv; col += 2)
       cone_start.x[col] = mu * x_obs[col] - x_obs[col + 1], cone_start.x[col + 1] = mu * x_obs[col] + x_obs[col + 1];
   }
-  for (std::size_t q = 0; q < sample.size(); ++q) {
+  // One contact's range: the min and the max LP. With the interior-point solver each thread
+  // has its own LpSolver (one analysis of E D E^T for all its LPs); every LP is solved cold, so
+  // a range does not depend on the thread that solved it nor on the order.
+  r.ranges.assign(sample.size(), ContactRange{});
+  std::vector<std::int64_t> iterations(sample.size(), 0);
+  auto range_of = [&](std::size_t q, solvers::LpSolver* lps) {
     const std::size_t col = sample[q];
     const auto t3 = std::chrono::steady_clock::now();
-    ContactRange cr;
+    ContactRange& cr = r.ranges[q];
     cr.contact = m.column_contact[col];
     const auto& ct = p.contacts[static_cast<std::size_t>(cr.contact)];
     cr.i = ct.i, cr.j = ct.j;
@@ -383,32 +421,92 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
     cr.weak = ct.fn <= r.mean_fn;
     if (r.admissible_set_empty) {
       cr.status_min = cr.status_max = "skipped: admissible set empty";
-      ++r.n_failed;
     } else {
+      std::vector<double> c(nv, 0.0);
       for (int sense = 0; sense < 2; ++sense) {  // 0: min fn_k, 1: max fn_k (min -fn_k)
-        solvers::Program& lp = cone_form ? cone : prog;  // same constraints every time: only c changes
-        lp.linear.assign(nv, 0.0);
-        if (cone_form) lp.linear[col] = lp.linear[col + 1] = (sense == 0 ? 1.0 : -1.0) / (2.0 * mu);
-        else lp.linear[col] = sense == 0 ? 1.0 : -1.0;
-        const solvers::WarmStart& ws = previous[static_cast<std::size_t>(sense)].x.empty()
-                                           ? (cone_form ? cone_start : start) : previous[static_cast<std::size_t>(sense)];
-        solvers::OptimizeReport o = solvers::optimize(lp, opt.optimizer, &ws);
+        if (cone_form) c[col] = c[col + 1] = (sense == 0 ? 1.0 : -1.0) / (2.0 * mu);
+        else c[col] = sense == 0 ? 1.0 : -1.0;
+        solvers::OptimizeReport o;
+        if (lps) {
+          solvers::LpReport l = lps->solve(c);
+          o.status = l.status, o.iterations = l.iterations, o.x = std::move(l.x);
+        } else {
+          solvers::Program& lp = cone_form ? cone : prog;  // same constraints every time: only c changes
+          lp.linear = c;
+          const solvers::WarmStart& ws = previous[static_cast<std::size_t>(sense)].x.empty()
+                                             ? (cone_form ? cone_start : start) : previous[static_cast<std::size_t>(sense)];
+          o = solvers::optimize(lp, opt.optimizer, &ws);
+          if (solved(o.status) && opt.optimizer.warm_start) previous[static_cast<std::size_t>(sense)] = o.warm_start();
+        }
         const std::vector<double> xs = cone_form && o.x.size() == nv ? to_forces(o.x) : o.x;
         if (solved(o.status) && !consistent(xs)) o.status = solvers::OptimizeStatus::infeasible;
-        r.total_iterations += std::max<std::int64_t>(o.iterations, 0);
+        iterations[q] += std::max<std::int64_t>(o.iterations, 0);
         const double value = solved(o.status) ? xs[col] * scale : core::kNaN;
         if (sense == 0) cr.fn_min = value, cr.status_min = solvers::to_string(o.status), cr.iterations_min = o.iterations;
         else cr.fn_max = value, cr.status_max = solvers::to_string(o.status), cr.iterations_max = o.iterations;
-        if (solved(o.status) && opt.optimizer.warm_start) previous[static_cast<std::size_t>(sense)] = o.warm_start();
       }
-      if (std::isnan(cr.fn_min) || std::isnan(cr.fn_max)) ++r.n_failed;
       cr.relative_min = cr.fn_min / cr.fn_observed;
       cr.relative_max = cr.fn_max / cr.fn_observed;
       cr.relative_width = (cr.fn_max - cr.fn_min) / cr.fn_observed;
     }
     cr.seconds = seconds_since(t3);
-    r.ranges.push_back(cr);
-    if (progress) progress(q + 1, sample.size());
+  };
+  std::size_t done = 0;
+  auto report_progress = [&] {
+    ++done;
+    if (progress) progress(done, sample.size());
+  };
+  if (opt.range_solver == RangeSolver::ipm && !sample.empty() && !r.admissible_set_empty) {
+    // The standard form: cone variables (frictional) or fn >= 0 and equalities (frictionless).
+    const solvers::Program& std_form = cone_form ? cone : prog;
+    const int threads = std::max(1, std::min<int>(opt.threads > 0 ? opt.threads : omp_get_max_threads(),
+                                                  static_cast<int>(sample.size())));
+    r.threads = threads;
+    std::exception_ptr error;
+    // CHOLMOD's own OpenMP loops (teams of 4 on this 2-core machine: 40% of the time in futex
+    // waits, measured) and the BLAS run serially inside each solve: OpenBLAS's threads are set
+    // to 1, and only the region over contacts may be active (max-active-levels 1; 0 when it has
+    // one thread, since a region of one thread is inactive and CHOLMOD's would then become active).
+    const int saved_levels = omp_get_max_active_levels();
+    const int saved_blas = solvers::set_blas_threads(1);
+    omp_set_max_active_levels(threads == 1 ? 0 : 1);
+#pragma omp parallel num_threads(threads)
+    {
+      std::unique_ptr<solvers::LpSolver> lps;
+      try {
+        lps = std::make_unique<solvers::LpSolver>(std_form.constraints, std_form.constraint_lower, opt.lp);
+#pragma omp critical(jamkit_indeterminacy)
+        r.analyse_s = std::isnan(r.analyse_s) ? lps->analyse_s() : std::max(r.analyse_s, lps->analyse_s());
+      } catch (...) {
+#pragma omp critical(jamkit_indeterminacy)
+        if (!error) error = std::current_exception();
+      }
+#pragma omp for schedule(dynamic, 1)
+      for (std::size_t q = 0; q < sample.size(); ++q) {
+        if (!lps) continue;
+        try {
+          range_of(q, lps.get());
+        } catch (...) {
+#pragma omp critical(jamkit_indeterminacy)
+          if (!error) error = std::current_exception();
+        }
+#pragma omp critical(jamkit_indeterminacy)
+        report_progress();
+      }
+    }
+    omp_set_max_active_levels(saved_levels);
+    if (saved_blas > 0) solvers::set_blas_threads(saved_blas);
+    if (error) std::rethrow_exception(error);
+  } else {
+    r.threads = 1;
+    for (std::size_t q = 0; q < sample.size(); ++q) {
+      range_of(q, nullptr);
+      report_progress();
+    }
+  }
+  for (std::size_t q = 0; q < sample.size(); ++q) {
+    r.total_iterations += iterations[q];
+    if (std::isnan(r.ranges[q].fn_min) || std::isnan(r.ranges[q].fn_max)) ++r.n_failed;
   }
   r.ranges_s = seconds_since(t2);
   r.mean_range_s = sample.empty() ? core::kNaN : r.ranges_s / static_cast<double>(sample.size());

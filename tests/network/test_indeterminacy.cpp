@@ -15,6 +15,7 @@ TEST_CASE("forces of a periodic ring are unique once the stress is fixed", "[uni
   // contact has min = max = its observed fn — the frictionless isostatic case.
   const auto p = test::periodic_ring(4, 0.01, 0.0);
   network::IndeterminacyOptions o;
+  o.range_solver = GENERATE(network::RangeSolver::ipm, network::RangeSolver::ipopt);
   o.contacts = -1;
   o.rattler_min_contacts = 2;
   const auto r = network::analyze_indeterminacy(p, o);
@@ -35,6 +36,7 @@ TEST_CASE("triangular lattice ranges bracket the observed forces", "[unit][prope
   // range, ranges are wide, and contacts related by a lattice translation have equal ranges.
   const auto p = test::triangular_lattice(4, 4, 1e-3, 0.5);
   network::IndeterminacyOptions o;
+  o.range_solver = GENERATE(network::RangeSolver::ipm, network::RangeSolver::ipopt);
   o.contacts = -1;
   const auto r = network::analyze_indeterminacy(p, o);
   REQUIRE(r.n_sampled == 48);
@@ -98,6 +100,7 @@ TEST_CASE("an empty admissible set is reported, not crashed on", "[unit][known-a
   auto p = test::periodic_ring(3, 0.01, 0.5);
   for (auto& c : p.contacts) c.ft = 0.3 * c.fn;
   network::IndeterminacyOptions o;
+  o.range_solver = GENERATE(network::RangeSolver::ipm, network::RangeSolver::ipopt);
   o.contacts = -1;
   o.rattler_min_contacts = 2;
   const auto r = network::analyze_indeterminacy(p, o);
@@ -129,6 +132,7 @@ TEST_CASE("indeterminacy of rattlers only solves nothing", "[unit]") {
 TEST_CASE("the contact sample is seeded and canonical", "[unit]") {
   const auto p = test::triangular_lattice(4, 4, 1e-3, 0.5);
   network::IndeterminacyOptions o;
+  o.range_solver = GENERATE(network::RangeSolver::ipm, network::RangeSolver::ipopt);
   o.contacts = 4;
   o.seed = 5;
   o.distance = false;
@@ -158,6 +162,7 @@ TEST_CASE("boundary stress rows and cone variables give the ranges of the origin
   const auto fresh = network::analyze_indeterminacy(p, o);
   o.stress_rows = network::StressRows::dense;
   o.coulomb_as_bounds = false;
+  o.range_solver = network::RangeSolver::ipopt;  // the original form is not in standard form
   const auto original = network::analyze_indeterminacy(p, o);
   o.stress_rows = network::StressRows::boundary;
   const auto boundary_only = network::analyze_indeterminacy(p, o);
@@ -172,4 +177,43 @@ TEST_CASE("boundary stress rows and cone variables give the ranges of the origin
     CHECK(fresh.ranges[k].fn_max == Approx(original.ranges[k].fn_max).margin(1e-5 * fresh.mean_fn));
     CHECK(boundary_only.ranges[k].fn_max == Approx(original.ranges[k].fn_max).margin(1e-5 * fresh.mean_fn));
   }
+}
+
+TEST_CASE("the interior-point ranges equal Ipopt's and do not depend on the thread count", "[unit][property]") {
+  // Two independent LP solvers on the same LPs (LpSolver over CHOLMOD, Ipopt over MUMPS) agree
+  // to their tolerances; LpSolver's ranges are bit-identical with 1 and 2 threads (each LP is
+  // solved cold by one thread, whichever).
+  const auto p = test::triangular_lattice(4, 4, 1e-3, 0.5);
+  network::IndeterminacyOptions o;
+  o.contacts = 10;
+  o.seed = 5;
+  o.distance = false;
+  o.threads = 1;
+  const auto one = network::analyze_indeterminacy(p, o);
+  o.threads = 2;
+  const auto two = network::analyze_indeterminacy(p, o);
+  o.range_solver = network::RangeSolver::ipopt;
+  const auto ipopt = network::analyze_indeterminacy(p, o);
+  REQUIRE(one.ranges.size() == 10);
+  CHECK(one.n_failed == 0);
+  CHECK(ipopt.n_failed == 0);
+  CHECK(one.range_solver == "ipm");
+  CHECK(two.threads == 2);
+  for (std::size_t k = 0; k < 10; ++k) {
+    CHECK(one.ranges[k].fn_min == two.ranges[k].fn_min);
+    CHECK(one.ranges[k].fn_max == two.ranges[k].fn_max);
+    CHECK(one.ranges[k].fn_min == Approx(ipopt.ranges[k].fn_min).margin(1e-5 * one.mean_fn));
+    CHECK(one.ranges[k].fn_max == Approx(ipopt.ranges[k].fn_max).margin(1e-5 * one.mean_fn));
+  }
+}
+
+TEST_CASE("the interior-point solver needs the standard form", "[unit]") {
+  network::IndeterminacyOptions o;
+  o.coulomb_as_bounds = false;
+  CHECK_THROWS_AS(o.validate(), core::InputError);
+  o.range_solver = network::RangeSolver::ipopt;
+  CHECK_NOTHROW(o.validate());
+  o.threads = -1;
+  CHECK_THROWS_AS(o.validate(), core::InputError);
+  CHECK_THROWS_AS(network::parse_range_solver("simplex"), core::InputError);
 }

@@ -60,14 +60,15 @@ TEST_CASE("a relaxed jamkit state satisfies A f = 0 to its relaxation tolerance"
     if (c.fn > 0.0 && std::abs(c.ft) > 0.999 * mu * c.fn) ++sliding;
   CHECK(sliding > 0);  // the case the interior-point QP got wrong is present
 
-  // The reformulated LP (boundary stress rows, cone variables) and the original one give the
-  // same ranges on a real packing, to the solver's tolerance.
+  // The reformulated LP (boundary stress rows, cone variables; interior point over CHOLMOD) and
+  // the original one (Ipopt) give the same ranges on a real packing, to the solvers' tolerance.
   network::IndeterminacyOptions lo;
   lo.contacts = 3;
   lo.distance = false;
   const auto fresh = network::analyze_indeterminacy(s.packing, lo);
   lo.stress_rows = network::StressRows::dense;
   lo.coulomb_as_bounds = false;
+  lo.range_solver = network::RangeSolver::ipopt;  // the original form: Ipopt (ranges above: LpSolver)
   const auto original = network::analyze_indeterminacy(s.packing, lo);
   REQUIRE(fresh.ranges.size() == 3);
   REQUIRE(original.ranges.size() == 3);

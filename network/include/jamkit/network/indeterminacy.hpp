@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "jamkit/core/packing.hpp"
+#include "jamkit/solvers/linear_program.hpp"
 #include "jamkit/solvers/optimize.hpp"
 
 namespace jamkit::network {
@@ -33,6 +34,18 @@ enum class StressRows {
 };
 const char* to_string(StressRows s);
 
+// Which solver computes the ranges (both solve the same LPs; docs/rigidity.md compares them).
+enum class RangeSolver {
+  // solvers::LpSolver: Mehrotra predictor-corrector on the normal equations E D E^T over
+  // CHOLMOD, the symbolic analysis done once for all the LPs of a state. Needs the standard
+  // form (frictionless, or frictional in cone variables).
+  ipm,
+  // solvers::optimize (Ipopt, MUMPS): the general NLP solver, monotone barrier.
+  ipopt,
+};
+const char* to_string(RangeSolver s);
+RangeSolver parse_range_solver(const std::string& name);  // throws core::InputError
+
 struct IndeterminacyOptions {
   std::int64_t contacts = 100;  // contacts sampled (-1: all); each costs two LPs
   std::uint64_t seed = 1;       // sample of contacts (splitmix64, reproducible everywhere)
@@ -46,6 +59,13 @@ struct IndeterminacyOptions {
   // rows as bounds, docs/rigidity.md); false: unknowns (fn, ft) with 2 Coulomb rows per contact.
   bool coulomb_as_bounds = true;
   bool distance = true;         // the distance of the observed state (projection, QP if needed)
+  RangeSolver range_solver = RangeSolver::ipm;
+  int threads = 0;              // ipm: contacts solved in parallel (0: OpenMP's default); ipopt: 1
+  // LpSolver (range_solver = ipm): tol bounds the relative primal and dual residuals and the
+  // duality gap, in units of <fn> (the unknowns are f / <fn>).
+  // 1e-6: the ranges to ~1e-6 relative (Ipopt at its 1e-7 was 6e-6 off, measured against CLP);
+  // 1e-8 is out of reach at N = 14,200 (the normal equations lose the last digits).
+  solvers::LpOptions lp{.tol = 1e-6};
   // Ipopt: tol is the accuracy of each bound (units of <fn>): 1e-6 is plenty for widths.
   // Warm starts are off: measured on lattices, a warm-started LP took 2-10x the iterations of a
   // cold one started from the observed state. No MUMPS scaling, no least-squares multipliers:
@@ -104,7 +124,10 @@ struct IndeterminacyReport {
   double mean_relative_width_weak = core::kNaN, mean_relative_width_strong = core::kNaN;
   double mean_relative_width = core::kNaN;
   // What accuracy cost.
-  double optimizer_tol = core::kNaN;
+  std::string range_solver;      // "ipm" or "ipopt"
+  double optimizer_tol = core::kNaN;  // the tolerance of the solver used for the ranges
+  double analyse_s = core::kNaN;      // ipm: the symbolic analysis of E D E^T (once per thread)
+  int threads = 1;                    // threads that solved the ranges
   bool warm_start = false;
   double build_s = core::kNaN, distance_s = core::kNaN, ranges_s = core::kNaN;
   double mean_range_s = core::kNaN, total_s = core::kNaN;

@@ -1,0 +1,91 @@
+// jamkit::solvers linear programs in standard form, by a primal-dual interior-point method
+// (Mehrotra's predictor-corrector) on the normal equations:
+//
+//   minimise   c.x   subject to   E x = b,   x >= 0.
+//
+// Built for many objectives over one feasible set (the range of each of many unknowns): the
+// sparsity pattern of E D E^T is the same for every D, so an LpSolver analyses it once (CHOLMOD's
+// fill-reducing ordering and symbolic factorization) and each solve(c) only refactors
+// numerically, ~25-40 times. Ipopt (optimize.hpp) solves the same LPs as a general NLP, with a
+// monotone barrier and an LDL^T of the whole KKT system per iteration; docs/rigidity.md compares.
+//
+// E must have full row rank (drop dependent rows first, e.g. with RankOptions::independent_rows);
+// a tiny regularization delta I keeps the Cholesky factorization defined as D degenerates.
+// Two backends run the same algorithm and the same tests:
+//   * cholmod — sparse supernodal Cholesky of E D E^T + delta I (solvers/src/linear_program.cpp);
+//   * dense   — Eigen's LLT of the same matrix, for small systems and as the reference.
+//
+//   solvers::LpSolver lp(e, b, {});
+//   solvers::LpReport r = lp.solve(c);
+//   if (r.status == solvers::OptimizeStatus::optimal) use(r.x);
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "jamkit/solvers/optimize.hpp"
+#include "jamkit/solvers/sparse_matrix.hpp"
+
+namespace jamkit::solvers {
+
+enum class LpBackend { cholmod, dense };
+const char* to_string(LpBackend b);
+
+struct LpOptions {
+  LpBackend backend = LpBackend::cholmod;
+  // Converged when the relative primal residual |b - E x|_inf / (1 + |b|_inf), dual residual
+  // |c - E^T y - s|_inf / (1 + |c|_inf) and duality gap |c.x - b.y| / (1 + |c.x|) are all <= tol.
+  double tol = 1e-8;
+  int max_iterations = 200;
+  double max_seconds = 1e6;
+  bool verbose = false;  // one line per iteration on stderr
+  void validate() const;  // throws core::InputError naming the field
+};
+
+struct LpReport {
+  OptimizeStatus status = OptimizeStatus::not_run;
+  std::string message;                  // what stopped it, in words
+  std::int64_t iterations = 0;
+  double objective = kNaN;              // c.x
+  double dual_objective = kNaN;         // b.y
+  double primal_residual = kNaN;        // relative, as in LpOptions::tol
+  double dual_residual = kNaN;
+  double gap = kNaN;
+  double seconds = kNaN;
+  double factorize_s = kNaN;            // of which numeric factorizations
+  std::int64_t factorizations = 0;
+  std::int64_t correctors = 0;          // centrality correctors kept (Gondzio)
+  std::vector<double> x, y, s;          // primal, equality multipliers, reduced costs
+};
+
+class LpSolver {
+ public:
+  // Analyses E (m x n, m <= n) once; b has size m. Throws core::InputError on bad sizes or
+  // non-finite data, std::runtime_error if the library fails.
+  LpSolver(const SparseMatrix& e, std::vector<double> b, const LpOptions& opt);
+  ~LpSolver();
+  LpSolver(const LpSolver&) = delete;
+  LpSolver& operator=(const LpSolver&) = delete;
+
+  LpReport solve(std::span<const double> c);  // c has size n
+  double analyse_s() const;                   // seconds of the symbolic analysis
+
+  struct Factor;  // the backend's E D E^T factorization (solvers/src)
+
+ private:
+  CscMatrix csc_;
+  std::vector<double> b_;
+  LpOptions opt_;
+  std::unique_ptr<Factor> factor_;
+};
+
+// The BLAS's own thread count, for callers that parallelise over LPs themselves: OpenBLAS's
+// openblas_set_num_threads when the process's BLAS is OpenBLAS (looked up at run time: the BLAS
+// is chosen by Debian's alternatives, not at link time). Returns the previous count, or -1 (and
+// does nothing) for a BLAS without threads of its own.
+int set_blas_threads(int n);
+
+}  // namespace jamkit::solvers
