@@ -439,7 +439,12 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
           if (solved(o.status) && opt.optimizer.warm_start) previous[static_cast<std::size_t>(sense)] = o.warm_start();
         }
         const std::vector<double> xs = cone_form && o.x.size() == nv ? to_forces(o.x) : o.x;
-        if (solved(o.status) && !consistent(xs)) o.status = solvers::OptimizeStatus::infeasible;
+        // An optimum that misses a dropped row: the stress is unattainable (infeasible). An
+        // iterate the solver only called acceptable (stalled short of tol) that misses a row
+        // is a solver failure, not a property of the packing.
+        if (solved(o.status) && !consistent(xs))
+          o.status = o.status == solvers::OptimizeStatus::acceptable ? solvers::OptimizeStatus::failed
+                                                                     : solvers::OptimizeStatus::infeasible;
         iterations[q] += std::max<std::int64_t>(o.iterations, 0);
         const double value = solved(o.status) ? xs[col] * scale : core::kNaN;
         if (sense == 0) cr.fn_min = value, cr.status_min = solvers::to_string(o.status), cr.iterations_min = o.iterations;

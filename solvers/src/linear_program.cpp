@@ -10,6 +10,7 @@
 // E D E^T + delta I (delta tiny, raised only if a pivot fails); the regularization's error is
 // removed by iterative refinement against the exact E D E^T, so it does not bias the steps.
 #include <algorithm>
+#include <initializer_list>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -202,6 +203,25 @@ LpReport LpSolver::solve(std::span<const double> c) {
     }
   }
 
+  // Polish primal feasibility: late in the iteration the regularized solves leave |b - E x| at
+  // ~tol, and a sum of many rows (a dependent row the caller dropped) adds those up. The
+  // D-weighted least-norm correction dx = D E^T (E D E^T)^-1 (b - E x) moves the basic unknowns
+  // (large D) and leaves those at their bound (D ~ 0) alone; kept only while it reduces the
+  // residual (x >= 0 is kept by clipping).
+  auto polish = [&] {
+    for (int k = 0; k < 3 && inf_norm(rp) > 0.0; ++k) {
+      solve_normal(rp, dy);
+      multiply_transpose(csc_, dy, dx);
+      for (std::size_t i = 0; i < n; ++i) dx[i] = std::max(x[i] + d[i] * dx[i], 0.0);
+      multiply(csc_, dx, res);
+      for (std::size_t i = 0; i < m; ++i) res[i] = b_[i] - res[i];
+      if (!(inf_norm(res) < inf_norm(rp))) break;
+      x.swap(dx), rp.swap(res);
+    }
+    r.primal_residual = inf_norm(rp) / (1.0 + bnorm);
+    r.objective = dot(c, x);
+  };
+  std::vector<double> errors;  // max(primal, dual, gap) per iteration
   const double big = 1e14;
   for (r.iterations = 0;; ++r.iterations) {
     multiply(csc_, x, rp);
@@ -220,24 +240,16 @@ LpReport LpSolver::solve(std::span<const double> c) {
       r.status = OptimizeStatus::failed, r.message = "non-finite iterate";
       break;
     }
-    if (r.primal_residual <= opt_.tol && r.dual_residual <= opt_.tol && r.gap <= opt_.tol) {
-      // Polish primal feasibility: late in the iteration the regularized solves leave |b - E x|
-      // at ~tol, and a sum of many rows (a dependent row the caller dropped) adds those up. The
-      // D-weighted least-norm correction dx = D E^T (E D E^T)^-1 (b - E x) moves the basic
-      // unknowns (large D) and leaves those at their bound (D ~ 0) alone; kept only if it
-      // reduces the residual and leaves x >= 0.
-      for (int polish = 0; polish < 3 && inf_norm(rp) > 0.0; ++polish) {
-        solve_normal(rp, dy);
-        multiply_transpose(csc_, dy, dx);
-        for (std::size_t i = 0; i < n; ++i) dx[i] = std::max(x[i] + d[i] * dx[i], 0.0);
-        multiply(csc_, dx, res);
-        for (std::size_t i = 0; i < m; ++i) res[i] = b_[i] - res[i];
-        if (!(inf_norm(res) < inf_norm(rp))) break;
-        x.swap(dx), rp.swap(res);
-      }
-      r.primal_residual = inf_norm(rp) / (1.0 + bnorm);
-      r.objective = dot(c, x);
-      r.status = OptimizeStatus::optimal, r.message = "converged";
+    const double err = std::max({r.primal_residual, r.dual_residual, r.gap});
+    errors.push_back(err);
+    // Stalled: the error has not halved in 5 iterations. Late in a degenerate LP the normal
+    // equations lose the digits that tol asks for (measured at N = 14,200: tol 1e-7 stalls near
+    // 5e-7); an iterate within 100 tol is then reported acceptable instead of iterating on.
+    const bool stalled = errors.size() > 5 && err > 0.5 * errors[errors.size() - 6];
+    if (err <= opt_.tol || (stalled && err <= 100.0 * opt_.tol)) {
+      polish();
+      r.status = err <= opt_.tol ? OptimizeStatus::optimal : OptimizeStatus::acceptable;
+      r.message = err <= opt_.tol ? "converged" : "stalled within 100 tol";
       break;
     }
     if (inf_norm(x) > big * (1.0 + bnorm)) {  // primal iterates diverge along a ray of descent

@@ -36,8 +36,9 @@ const char* to_string(LpBackend b);
 
 struct LpOptions {
   LpBackend backend = LpBackend::cholmod;
-  // Converged when the relative primal residual |b - E x|_inf / (1 + |b|_inf), dual residual
-  // |c - E^T y - s|_inf / (1 + |c|_inf) and duality gap |c.x - b.y| / (1 + |c.x|) are all <= tol.
+  // Converged (optimal) when the relative primal residual |b - E x|_inf / (1 + |b|_inf), dual
+  // residual |c - E^T y - s|_inf / (1 + |c|_inf) and duality gap |c.x - b.y| / (1 + |c.x|) are
+  // all <= tol; acceptable when they stall (no halving in 5 iterations) within 100 tol.
   double tol = 1e-8;
   int max_iterations = 200;
   double max_seconds = 1e6;
