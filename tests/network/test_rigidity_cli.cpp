@@ -48,6 +48,35 @@ TEST_CASE("jamkit indeterminacy brackets the observed forces", "[cli]") {
   }
 }
 
+TEST_CASE("jamkit indeterminacy: both LP solvers from the command line, bad solver flags named", "[cli]") {
+  test::TempDir dir;
+  const std::string run = write_lattice_run(dir);
+  const auto ipm = test::run_jamkit("indeterminacy " + run + " --contacts 3 --seed 2 --threads 2 --json " + dir.file("a.json"));
+  const auto ipopt = test::run_jamkit("indeterminacy " + run + " --contacts 3 --seed 2 --solver ipopt --json " + dir.file("b.json"));
+  INFO(ipm.output << ipopt.output);
+  REQUIRE(ipm.exit_code == 0);
+  REQUIRE(ipopt.exit_code == 0);
+  const auto a = nlohmann::json::parse(test::read_text(dir.file("a.json")));
+  const auto b = nlohmann::json::parse(test::read_text(dir.file("b.json")));
+  CHECK(a["range_solver"] == "ipm");
+  CHECK(a["threads"] == 2);
+  CHECK(b["range_solver"] == "ipopt");
+  const double scale = a["mean_fn"].get<double>();
+  for (std::size_t k = 0; k < 3; ++k) {
+    CHECK(a["ranges"][k]["contact"] == b["ranges"][k]["contact"]);
+    CHECK(a["ranges"][k]["fn_max"].get<double>() == Approx(b["ranges"][k]["fn_max"].get<double>()).margin(1e-5 * scale));
+  }
+  auto r = test::run_jamkit("indeterminacy " + run + " --solver simplex");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("--solver") && Catch::Contains("simplex"));
+  r = test::run_jamkit("indeterminacy " + run + " --threads -1");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("--threads"));
+  r = test::run_jamkit("indeterminacy " + run + " --tol 0");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("--tol"));
+}
+
 TEST_CASE("jamkit rigidity rejects a state that does not exist", "[cli]") {
   test::TempDir dir;
   const std::string run = write_lattice_run(dir);
