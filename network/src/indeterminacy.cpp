@@ -468,10 +468,11 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
                                                   static_cast<int>(sample.size())));
     r.threads = threads;
     std::exception_ptr error;
-    // CHOLMOD's own OpenMP loops (teams of 4 on this 2-core machine: 40% of the time in futex
-    // waits, measured) and the BLAS run serially inside each solve: OpenBLAS's threads are set
-    // to 1, and only the region over contacts may be active (max-active-levels 1; 0 when it has
-    // one thread, since a region of one thread is inactive and CHOLMOD's would then become active).
+    // CHOLMOD's own OpenMP loops (teams of 4 compiled in) and the BLAS run serially inside each
+    // solve: OpenBLAS's threads are set to 1, and only the region over contacts may be active
+    // (max-active-levels 1; 0 when it has one thread, since a region of one thread is inactive
+    // and CHOLMOD's would then become active). Measured: factorizations 0.17 -> 0.11 s; the
+    // team start/end of CHOLMOD's serialized regions still costs ~20% in futex calls.
     const int saved_levels = omp_get_max_active_levels();
     const int saved_blas = solvers::set_blas_threads(1);
     omp_set_max_active_levels(threads == 1 ? 0 : 1);

@@ -9,11 +9,12 @@
 // (rc = -XSe - dXaff dSaff e + sigma mu e, sigma = (mu_aff / mu)^3). The factorization is of
 // E D E^T + delta I (delta tiny, raised only if a pivot fails); the regularization's error is
 // removed by iterative refinement against the exact E D E^T, so it does not bias the steps.
+// Up to two Gondzio centrality correctors per iteration reuse the same factorization.
 #include <algorithm>
-#include <initializer_list>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 
 #include "jamkit/core/error.hpp"
 #include "lp_factor.hpp"
@@ -160,7 +161,7 @@ LpReport LpSolver::solve(std::span<const double> c) {
     }
   };
   // One Newton direction for the complementarity target rc (dx, dy, ds from rp, rd, rc).
-  // feasible = false: rp = rd = 0 (a pure centrality correction).
+  // with_residuals = false: rp = rd = 0 (a pure centrality correction, Gondzio).
   auto direction = [&](bool with_residuals) {
     const double w = with_residuals ? 1.0 : 0.0;
     for (std::size_t i = 0; i < n; ++i) tmp_n[i] = w * d[i] * rd[i] - rc[i] / s[i];
