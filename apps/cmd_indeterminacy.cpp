@@ -1,5 +1,6 @@
 // jamkit indeterminacy — admissible ranges of fn for a seeded sample of contacts of a stored
-// state or a LAMMPS snapshot, as LPs (network::analyze_indeterminacy): interior point over CHOLMOD or Ipopt.
+// state or a LAMMPS snapshot, as LPs (network::analyze_indeterminacy): interior point on the normal
+// equations (supernodal Cholesky on CHOLMOD's analysis) or Ipopt.
 //
 //   jamkit indeterminacy run.h5 --state 3 --contacts 100
 //   jamkit indeterminacy --lammps-atoms atoms.dump --lammps-contacts contacts.dump --mu 0.5 --contacts 3
@@ -20,7 +21,7 @@ nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : 
 }  // namespace
 
 Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
-  auto* cmd = app.add_subcommand("indeterminacy", "Admissible force ranges of sampled contacts (LPs: interior point over CHOLMOD, or Ipopt)");
+  auto* cmd = app.add_subcommand("indeterminacy", "Admissible force ranges of sampled contacts (LPs: interior point, or Ipopt)");
   struct Opts {
     PackingInputArgs in;  // run file + --state, or LAMMPS dumps; --mu
     std::string json;
@@ -28,6 +29,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     std::uint64_t seed = 1;
     double tol = core::kNaN;  // the solver's default
     std::string solver = "ipm";
+    std::string factor = "supernodal";
     int threads = 0;
     bool warm_start = false;
   };
@@ -35,7 +37,9 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
   add_packing_input_options(*cmd, o->in);
   cmd->add_option("--contacts", o->contacts, "Contacts to sample (-1: all; two LPs each)");
   cmd->add_option("--seed", o->seed, "Seed of the contact sample");
-  cmd->add_option("--solver", o->solver, "LP solver of the ranges: ipm (interior point over CHOLMOD) or ipopt")
+  cmd->add_option("--solver", o->solver, "LP solver of the ranges: ipm (interior point) or ipopt")
+      ->capture_default_str();
+  cmd->add_option("--factor", o->factor, "ipm: factorization of the normal equations: supernodal, cholmod or dense")
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "ipm: contacts solved in parallel (0: all cores)");
   cmd->add_option("--tol", o->tol, "LP tolerance in units of <fn> (default: ipm 1e-6, ipopt 1e-7)");
@@ -52,6 +56,11 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
       opt.range_solver = network::parse_range_solver(o->solver);
     } catch (const core::InputError& e) {
       throw core::InputError("command line", 0, "--solver", e.value(), e.rule());
+    }
+    try {
+      opt.lp.backend = solvers::parse_lp_backend(o->factor);
+    } catch (const core::InputError& e) {
+      throw core::InputError("command line", 0, "--factor", e.value(), e.rule());
     }
     if (!std::isnan(o->tol)) (opt.range_solver == network::RangeSolver::ipm ? opt.lp.tol : opt.optimizer.tol) = o->tol;
     opt.threads = o->threads;
@@ -83,7 +92,8 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
                  r.admissible_set_empty ? "admissible set EMPTY" : r.observed_feasible ? "feasible" : "NOT feasible");
       fmt::print("mean relative width (max - min)/fn: weak {:.4f} ({}), strong {:.4f} ({}), all {:.4f}\n",
                  r.mean_relative_width_weak, r.n_weak, r.mean_relative_width_strong, r.n_strong, r.mean_relative_width);
-      fmt::print("{} tol {:.1e}{}, {} thread{}: {:.2f} s per contact, {:.2f} s total ({} iterations)\n", r.range_solver,
+      fmt::print("{}{} tol {:.1e}{}, {} thread{}: {:.2f} s per contact, {:.2f} s total ({} iterations)\n", r.range_solver,
+                 r.lp_factor.empty() ? "" : " (" + r.lp_factor + ")",
                  r.optimizer_tol, r.range_solver == "ipopt" ? (r.warm_start ? ", warm start on" : ", warm start off") : "",
                  r.threads, r.threads == 1 ? "" : "s", r.mean_range_s, r.total_s, r.total_iterations);
       if (g.verbose)
@@ -119,7 +129,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
           {"mean_relative_width_weak", number(r.mean_relative_width_weak)},
           {"mean_relative_width_strong", number(r.mean_relative_width_strong)},
           {"mean_relative_width", number(r.mean_relative_width)}, {"optimizer_tol", r.optimizer_tol},
-          {"range_solver", r.range_solver}, {"threads", r.threads}, {"analyse_s", number(r.analyse_s)},
+          {"range_solver", r.range_solver}, {"lp_factor", r.lp_factor}, {"threads", r.threads}, {"analyse_s", number(r.analyse_s)},
           {"warm_start", r.warm_start}, {"build_s", number(r.build_s)}, {"distance_s", number(r.distance_s)},
           {"ranges_s", number(r.ranges_s)}, {"mean_range_s", number(r.mean_range_s)}, {"total_s", number(r.total_s)},
           {"total_iterations", r.total_iterations}, {"ranges", ranges}};

@@ -3,6 +3,10 @@ find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(GSL REQUIRED)
+# BLAS/LAPACK (the dense blocks of the LP supernodal factorization; Debian alternatives resolve
+# them to OpenBLAS when libopenblas0-openmp is installed).
+find_package(BLAS REQUIRED)
+find_package(LAPACK REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)

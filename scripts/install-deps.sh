@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config git
-  libeigen3-dev libsuitesparse-dev coinor-libipopt-dev libgsl-dev libhdf5-dev
+  libeigen3-dev libsuitesparse-dev coinor-libipopt-dev libgsl-dev libhdf5-dev libblas-dev liblapack-dev
   libopenblas0-openmp
   catch2 libcli11-dev libtomlplusplus-dev libfmt-dev nlohmann-json3-dev
   python3 python3-numpy python3-h5py python3-matplotlib

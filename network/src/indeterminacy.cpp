@@ -105,6 +105,7 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
   r.seed = opt.seed;
   r.n_requested = opt.contacts;
   r.range_solver = to_string(opt.range_solver);
+  if (opt.range_solver == RangeSolver::ipm) r.lp_factor = solvers::to_string(opt.lp.backend);
   r.optimizer_tol = opt.range_solver == RangeSolver::ipm ? opt.lp.tol : opt.optimizer.tol;
   r.warm_start = opt.optimizer.warm_start;
   RattlerOptions ropt = default_rattler_options(mu);

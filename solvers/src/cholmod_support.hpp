@@ -44,4 +44,15 @@ inline cholmod_sparse* to_cholmod(const CscMatrix& c, cholmod_common* cc) {
   return s;
 }
 
+// Supernode amalgamation for cholmod_super_numeric on the normal equations of a contact network.
+// CHOLMOD's defaults (nrelax 4/16/48, zrelax 0.8/0.1/0.05) leave ~4,500 supernodes of a few
+// columns on the N = 14,200 state, and its numeric factorization pays an OpenMP region per
+// supernode; merging up to 12/48/144 columns at 80/30/10% explicit zeros halves their number
+// (measured: 21% less time per range). jamkit's own supernodal backend has no such cost per
+// supernode and keeps the defaults, which store fewer zeros (docs/benchmarks.md).
+inline void relax_supernodes(cholmod_common* cc) {
+  cc->nrelax[0] = 12, cc->nrelax[1] = 48, cc->nrelax[2] = 144;
+  cc->zrelax[0] = 0.8, cc->zrelax[1] = 0.3, cc->zrelax[2] = 0.1;
+}
+
 }  // namespace jamkit::solvers::detail

@@ -23,10 +23,17 @@ namespace jamkit::solvers {
 
 const char* to_string(LpBackend b) {
   switch (b) {
+    case LpBackend::supernodal: return "supernodal";
     case LpBackend::cholmod: return "cholmod";
     case LpBackend::dense: return "dense";
   }
   return "unknown";
+}
+
+LpBackend parse_lp_backend(const std::string& name) {
+  for (LpBackend b : {LpBackend::supernodal, LpBackend::cholmod, LpBackend::dense})
+    if (name == to_string(b)) return b;
+  throw core::InputError("", 0, "lp.backend", name, "must be supernodal, cholmod or dense");
 }
 
 void LpOptions::validate() const {
@@ -96,7 +103,11 @@ LpSolver::LpSolver(const SparseMatrix& e, std::vector<double> b, const LpOptions
     if (!std::isfinite(v)) throw core::InputError("", 0, "lp.E", core::format_value(v), "entries must be finite");
   for (double v : b_)
     if (!std::isfinite(v)) throw core::InputError("", 0, "lp.b", core::format_value(v), "entries must be finite");
-  factor_ = opt_.backend == LpBackend::dense ? make_lp_factor_dense(csc_) : make_lp_factor_cholmod(csc_);
+  switch (opt_.backend) {
+    case LpBackend::supernodal: factor_ = make_lp_factor_supernodal(csc_); break;
+    case LpBackend::cholmod: factor_ = make_lp_factor_cholmod(csc_); break;
+    case LpBackend::dense: factor_ = make_lp_factor_dense(csc_); break;
+  }
 }
 
 LpSolver::~LpSolver() = default;

@@ -17,6 +17,7 @@ struct LpSolver::Factor {
   virtual double analyse_s() const = 0;
 };
 
+std::unique_ptr<LpSolver::Factor> make_lp_factor_supernodal(const CscMatrix& e);
 std::unique_ptr<LpSolver::Factor> make_lp_factor_cholmod(const CscMatrix& e);
 std::unique_ptr<LpSolver::Factor> make_lp_factor_dense(const CscMatrix& e);
 

@@ -29,6 +29,7 @@ class CholmodFactor final : public LpSolver::Factor {
       for (auto k = e.col_start[static_cast<std::size_t>(c)]; k < e.col_start[static_cast<std::size_t>(c) + 1]; ++k)
         col_[static_cast<std::size_t>(k)] = static_cast<std::size_t>(c);
     c_.cc.supernodal = CHOLMOD_SUPERNODAL;
+    detail::relax_supernodes(&c_.cc);
     l_ = cholmod_l_analyze(e_, &c_.cc);
     if (!l_) throw std::runtime_error("cholmod_l_analyze failed: status " + std::to_string(c_.cc.status));
     rhs_ = cholmod_l_allocate_dense(static_cast<size_t>(e.rows), 1, static_cast<size_t>(e.rows), CHOLMOD_REAL, &c_.cc);

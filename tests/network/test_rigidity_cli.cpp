@@ -48,24 +48,34 @@ TEST_CASE("jamkit indeterminacy brackets the observed forces", "[cli]") {
   }
 }
 
-TEST_CASE("jamkit indeterminacy: both LP solvers from the command line, bad solver flags named", "[cli]") {
+TEST_CASE("jamkit indeterminacy: both LP solvers and two factorizations from the command line, bad solver flags named", "[cli]") {
   test::TempDir dir;
   const std::string run = write_lattice_run(dir);
   const auto ipm = test::run_jamkit("indeterminacy " + run + " --contacts 3 --seed 2 --threads 2 --json " + dir.file("a.json"));
   const auto ipopt = test::run_jamkit("indeterminacy " + run + " --contacts 3 --seed 2 --solver ipopt --json " + dir.file("b.json"));
-  INFO(ipm.output << ipopt.output);
+  const auto chol = test::run_jamkit("indeterminacy " + run + " --contacts 3 --seed 2 --factor cholmod --json " + dir.file("c.json"));
+  INFO(ipm.output << ipopt.output << chol.output);
   REQUIRE(ipm.exit_code == 0);
   REQUIRE(ipopt.exit_code == 0);
+  REQUIRE(chol.exit_code == 0);
+  const auto c = nlohmann::json::parse(test::read_text(dir.file("c.json")));
+  CHECK(c["lp_factor"] == "cholmod");
   const auto a = nlohmann::json::parse(test::read_text(dir.file("a.json")));
   const auto b = nlohmann::json::parse(test::read_text(dir.file("b.json")));
   CHECK(a["range_solver"] == "ipm");
+  CHECK(a["lp_factor"] == "supernodal");
   CHECK(a["threads"] == 2);
   CHECK(b["range_solver"] == "ipopt");
   const double scale = a["mean_fn"].get<double>();
   for (std::size_t k = 0; k < 3; ++k) {
     CHECK(a["ranges"][k]["contact"] == b["ranges"][k]["contact"]);
     CHECK(a["ranges"][k]["fn_max"].get<double>() == Approx(b["ranges"][k]["fn_max"].get<double>()).margin(1e-5 * scale));
+    CHECK(a["ranges"][k]["fn_max"].get<double>() == Approx(c["ranges"][k]["fn_max"].get<double>()).margin(1e-6 * scale));
+    CHECK(a["ranges"][k]["fn_min"].get<double>() == Approx(c["ranges"][k]["fn_min"].get<double>()).margin(1e-6 * scale));
   }
+  auto f = test::run_jamkit("indeterminacy " + run + " --factor lu");
+  CHECK(f.exit_code == 2);
+  CHECK_THAT(f.output, Catch::Contains("--factor") && Catch::Contains("lu"));
   auto r = test::run_jamkit("indeterminacy " + run + " --solver simplex");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("--solver") && Catch::Contains("simplex"));

@@ -125,6 +125,7 @@ struct IndeterminacyReport {
   double mean_relative_width = core::kNaN;
   // What accuracy cost.
   std::string range_solver;      // "ipm" or "ipopt"
+  std::string lp_factor;         // ipm: the normal equations' factorization (solvers::LpBackend)
   double optimizer_tol = core::kNaN;  // the tolerance of the solver used for the ranges
   double analyse_s = core::kNaN;      // ipm: the symbolic analysis of E D E^T (once per thread)
   int threads = 1;                    // threads that solved the ranges

@@ -11,9 +11,12 @@
 //
 // E must have full row rank (drop dependent rows first, e.g. with RankOptions::independent_rows);
 // a tiny regularization delta I keeps the Cholesky factorization defined as D degenerates.
-// Two backends run the same algorithm and the same tests:
-//   * cholmod — sparse supernodal Cholesky of E D E^T + delta I (solvers/src/linear_program.cpp);
-//   * dense   — Eigen's LLT of the same matrix, for small systems and as the reference.
+// Three factorizations of E D E^T + delta I run the same algorithm and the same tests:
+//   * supernodal — CHOLMOD's ordering and symbolic analysis, jamkit's own numeric supernodal
+//                  Cholesky and triangular solves over BLAS/LAPACK (lp_factor_supernodal.cpp);
+//                  the default, 2x faster per range than cholmod on the N = 14,200 state;
+//   * cholmod    — CHOLMOD's cholmod_factorize / cholmod_solve (lp_factor_cholmod.cpp);
+//   * dense      — Eigen's LLT, for small systems and as the reference.
 //
 //   solvers::LpSolver lp(e, b, {});
 //   solvers::LpReport r = lp.solve(c);
@@ -31,11 +34,12 @@
 
 namespace jamkit::solvers {
 
-enum class LpBackend { cholmod, dense };
+enum class LpBackend { supernodal, cholmod, dense };
 const char* to_string(LpBackend b);
+LpBackend parse_lp_backend(const std::string& name);  // throws core::InputError (field lp.backend)
 
 struct LpOptions {
-  LpBackend backend = LpBackend::cholmod;
+  LpBackend backend = LpBackend::supernodal;
   // Converged (optimal) when the relative primal residual |b - E x|_inf / (1 + |b|_inf), dual
   // residual |c - E^T y - s|_inf / (1 + |c|_inf) and duality gap |c.x - b.y| / (1 + |c.x|) are
   // all <= tol; acceptable when they stall (no halving in 5 iterations) within 100 tol.
