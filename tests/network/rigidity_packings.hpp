@@ -91,6 +91,20 @@ inline core::Packing kagome_lattice(int nx, int ny, double overlap, double mu = 
   return p;
 }
 
+// Two unit disks at (5, 5) and (6.9, 5) in a 20 x 20 box touching once (overlap 0.1, normal
+// (1, 0)): the smallest contact network; both disks are rattlers under the default rules.
+inline core::Packing touching_pair(double fn, double ft, double mu = 0.5) {
+  core::Packing p;
+  p.box = {20.0, 20.0};
+  p.x = {5.0, 6.9};
+  p.y = {5.0, 5.0};
+  p.radius = {1.0, 1.0};
+  p.angle = {0.0, 0.0};
+  p.contacts.push_back({.i = 0, .j = 1, .fn = fn, .ft = ft});
+  p.friction = mu;
+  return p;
+}
+
 // n equal disks in a row along x that closes through the periodic boundary (a ring): each has
 // two contacts, all carrying fn. The box is tall enough that nothing touches in y.
 inline core::Packing periodic_ring(int n, double overlap, double mu = 0.0) {

@@ -115,14 +115,7 @@ TEST_CASE("an empty admissible set is reported, not crashed on", "[unit][known-a
 }
 
 TEST_CASE("indeterminacy of rattlers only solves nothing", "[unit]") {
-  core::Packing p;
-  p.box = {20.0, 20.0};
-  p.x = {5.0, 6.9};
-  p.y = {5.0, 5.0};
-  p.radius = {1.0, 1.0};
-  p.angle = {0.0, 0.0};
-  p.contacts.push_back({.i = 0, .j = 1, .fn = 0.1});
-  p.friction = 0.5;
+  const core::Packing p = test::touching_pair(0.1, 0.0);
   const auto r = network::analyze_indeterminacy(p, {});
   CHECK(r.n_contacts == 0);
   CHECK(r.n_sampled == 0);

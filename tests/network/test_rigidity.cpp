@@ -26,13 +26,7 @@ TEST_CASE("equilibrium matrix signs for one contact", "[unit][known-answer]") {
   // Disks 0 at (0, 0) and 1 at (1.9, 0), radius 1: n = (1, 0), t = z x n = (0, 1).
   // Column fn: disk 0 (-1, 0, 0), disk 1 (+1, 0, 0). Column ft: disk 0 (0, +1, +1),
   // disk 1 (0, -1, +1): the force on 0 is -fn n + ft t, on 1 the opposite, torque/r +ft on both.
-  core::Packing p;
-  p.box = {20.0, 20.0};
-  p.x = {5.0, 6.9};
-  p.y = {5.0, 5.0};
-  p.radius = {1.0, 1.0};
-  p.angle = {0.0, 0.0};
-  p.contacts.push_back({.i = 0, .j = 1, .fn = 0.1, .ft = 0.02});
+  core::Packing p = test::touching_pair(0.1, 0.02);
   network::RattlerOptions none;
   none.min_contacts = 0;
   const auto m = network::build_equilibrium_matrix(p, network::find_rattlers(p, none),
@@ -116,14 +110,7 @@ TEMPLATE_TEST_CASE("periodic three-disk ring carries one self-stress", "[unit][k
 }
 
 TEST_CASE("a packing of rattlers only has empty matrices", "[unit]") {
-  core::Packing p;  // two disks touching once: both have fewer than 2 contacts
-  p.box = {20.0, 20.0};
-  p.x = {5.0, 6.9};
-  p.y = {5.0, 5.0};
-  p.radius = {1.0, 1.0};
-  p.angle = {0.0, 0.0};
-  p.contacts.push_back({.i = 0, .j = 1, .fn = 0.1, .ft = 0.0});
-  p.friction = 0.5;
+  const core::Packing p = test::touching_pair(0.1, 0.0);  // both disks have fewer than 2 contacts
   const auto r = network::analyze_rigidity(p, {});
   CHECK(r.n_rattlers == 2);
   CHECK(r.n_contacts == 0);
