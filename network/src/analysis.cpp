@@ -91,6 +91,7 @@ Histogram make_histogram(const std::vector<double>& values, double lo, double hi
   const std::size_t nb = h.counts.size();
   const double scale = logarithmic ? n / std::log(hi / lo) : n / (hi - lo);
   for (double v : values) {
+    if (std::isnan(v)) continue;  // in no bin, and neither under- nor overflow (still in n_samples)
     if (v < lo) {
       ++h.underflow;
     } else if (v > hi) {

@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "jamkit/core/error.hpp"
+#include "jamkit/network/analysis.hpp"
 #include "jamkit/solvers/least_squares.hpp"
 
 namespace jamkit::network {
@@ -406,22 +407,15 @@ FtShape ft_constraints(double b) {
 double ft_density(double b, double f) { return f < 0.0 ? 0.0 : std::exp(ft_log_density(b, f)); }
 
 FitHistogram density_histogram(std::span<const double> samples, int bins, double upper) {
+  // The binning is the analysis's (make_histogram), so a fitted histogram and the one reported
+  // next to it count alike; the fit keeps densities and their Poisson errors precomputed.
+  const Histogram b = make_histogram(std::vector<double>(samples.begin(), samples.end()), 0.0, upper, bins, false);
   FitHistogram h;
   h.n_samples = samples.size();
-  h.edges.resize(static_cast<std::size_t>(bins) + 1);
-  for (int i = 0; i <= bins; ++i) h.edges[static_cast<std::size_t>(i)] = upper * i / bins;
-  h.counts.assign(static_cast<std::size_t>(bins), 0.0);
-  for (double x : samples) {
-    if (!(x >= 0.0) || x > upper) continue;
-    const auto i = std::min(static_cast<std::size_t>(x / upper * bins), static_cast<std::size_t>(bins) - 1);
-    h.counts[i] += 1.0;
-  }
-  const double n = static_cast<double>(std::max<std::size_t>(h.n_samples, 1));
-  for (std::size_t i = 0; i < h.counts.size(); ++i) {
-    const double width = h.edges[i + 1] - h.edges[i];
-    h.density.push_back(h.counts[i] / (n * width));
-    h.sigma.push_back(std::sqrt(h.counts[i]) / (n * width));
-  }
+  h.edges = b.edges;
+  h.counts = b.counts;
+  h.density = b.density();
+  h.sigma = b.density_error();
   return h;
 }
 

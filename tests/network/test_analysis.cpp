@@ -274,6 +274,12 @@ TEST_CASE("histograms: counts and densities by hand", "[unit][known-answer]") {
   CHECK(h.underflow == 1);
   CHECK(h.edges[1] == Approx(1e-2));
   CHECK(h.centers()[0] == Approx(std::sqrt(1e-3 * 1e-2)));
+  // NaN lands in no bin and is neither under- nor overflow (it still counts as offered).
+  h = network::make_histogram({0.2, std::nan(""), 0.7}, 0.0, 1.0, 2, false);
+  CHECK(h.counts == std::vector<double>{1.0, 1.0});
+  CHECK(h.underflow == 0);
+  CHECK(h.overflow == 0);
+  CHECK(h.n_samples == 3);
   // A density integrates to the fraction of samples in range.
   const auto p = test::disordered_packing(8, 8, 0.5, 3);
   const auto r = run(p, 0.5);
