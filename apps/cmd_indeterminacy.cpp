@@ -90,8 +90,10 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
                  r.distance_method == "qp" || r.distance_method.empty() ? "QP " + r.distance_status : r.distance_method,
                  r.observed_distance_equality,
                  r.admissible_set_empty ? "admissible set EMPTY" : r.observed_feasible ? "feasible" : "NOT feasible");
-      fmt::print("mean relative width (max - min)/fn: weak {:.4f} ({}), strong {:.4f} ({}), all {:.4f}\n",
-                 r.mean_relative_width_weak, r.n_weak, r.mean_relative_width_strong, r.n_strong, r.mean_relative_width);
+      fmt::print("mean relative width (max - min)/fn ± standard error: weak {:.4f} ± {:.2g} ({}), strong {:.4f} ± {:.2g} "
+                 "({}), all {:.4f} ± {:.2g}\n",
+                 r.mean_relative_width_weak, r.mean_relative_width_weak_stderr, r.n_weak, r.mean_relative_width_strong,
+                 r.mean_relative_width_strong_stderr, r.n_strong, r.mean_relative_width, r.mean_relative_width_stderr);
       fmt::print("{}{} tol {:.1e}{}, {} thread{}: {:.2f} s per contact, {:.2f} s total ({} iterations)\n", r.range_solver,
                  r.lp_factor.empty() ? "" : " (" + r.lp_factor + ")",
                  r.optimizer_tol, r.range_solver == "ipopt" ? (r.warm_start ? ", warm start on" : ", warm start off") : "",
@@ -128,7 +130,10 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
           {"n_weak", r.n_weak}, {"n_strong", r.n_strong},
           {"mean_relative_width_weak", number(r.mean_relative_width_weak)},
           {"mean_relative_width_strong", number(r.mean_relative_width_strong)},
-          {"mean_relative_width", number(r.mean_relative_width)}, {"optimizer_tol", r.optimizer_tol},
+          {"mean_relative_width", number(r.mean_relative_width)},
+          {"mean_relative_width_weak_stderr", number(r.mean_relative_width_weak_stderr)},
+          {"mean_relative_width_strong_stderr", number(r.mean_relative_width_strong_stderr)},
+          {"mean_relative_width_stderr", number(r.mean_relative_width_stderr)}, {"optimizer_tol", r.optimizer_tol},
           {"range_solver", r.range_solver}, {"lp_factor", r.lp_factor}, {"threads", r.threads}, {"analyse_s", number(r.analyse_s)},
           {"warm_start", r.warm_start}, {"build_s", number(r.build_s)}, {"distance_s", number(r.distance_s)},
           {"ranges_s", number(r.ranges_s)}, {"mean_range_s", number(r.mean_range_s)}, {"total_s", number(r.total_s)},

@@ -517,16 +517,28 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
   }
   r.ranges_s = seconds_since(t2);
   r.mean_range_s = sample.empty() ? core::kNaN : r.ranges_s / static_cast<double>(sample.size());
-  double ww = 0.0, ws = 0.0;
-  r.n_weak = 0, r.n_strong = 0;
+  // Mean relative widths and their standard errors (weak, strong, all), two passes.
+  std::vector<double> weak, strong, all;
   for (const auto& cr : r.ranges) {
     if (std::isnan(cr.relative_width)) continue;
-    if (cr.weak) ww += cr.relative_width, ++r.n_weak;
-    else ws += cr.relative_width, ++r.n_strong;
+    (cr.weak ? weak : strong).push_back(cr.relative_width);
+    all.push_back(cr.relative_width);
   }
-  if (r.n_weak > 0) r.mean_relative_width_weak = ww / static_cast<double>(r.n_weak);
-  if (r.n_strong > 0) r.mean_relative_width_strong = ws / static_cast<double>(r.n_strong);
-  if (r.n_weak + r.n_strong > 0) r.mean_relative_width = (ww + ws) / static_cast<double>(r.n_weak + r.n_strong);
+  auto mean_and_stderr = [](const std::vector<double>& w, double& mean, double& stderr_) {
+    if (w.empty()) return;
+    const double n = static_cast<double>(w.size());
+    mean = 0.0;
+    for (double v : w) mean += v;
+    mean /= n;
+    if (w.size() < 2) return;
+    double ss = 0.0;
+    for (double v : w) ss += (v - mean) * (v - mean);
+    stderr_ = std::sqrt(ss / (n - 1.0) / n);
+  };
+  r.n_weak = static_cast<std::int64_t>(weak.size()), r.n_strong = static_cast<std::int64_t>(strong.size());
+  mean_and_stderr(weak, r.mean_relative_width_weak, r.mean_relative_width_weak_stderr);
+  mean_and_stderr(strong, r.mean_relative_width_strong, r.mean_relative_width_strong_stderr);
+  mean_and_stderr(all, r.mean_relative_width, r.mean_relative_width_stderr);
   r.total_s = seconds_since(t0);
   return r;
 }

@@ -1,6 +1,7 @@
 // Extent of force indeterminacy: admissible ranges of fn on packings with known answers.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -55,6 +56,22 @@ TEST_CASE("triangular lattice ranges bracket the observed forces", "[unit][prope
     CHECK(c.fn_max == Approx(by_direction[dir].second).margin(1e-6 * r.mean_fn));
   }
   CHECK(r.n_weak + r.n_strong == 48);
+  // Sample means and standard errors, recomputed here from the ranges (one pass of sums).
+  for (int group = 0; group < 3; ++group) {  // 0 weak, 1 strong, 2 all
+    double n = 0.0, sum = 0.0, sum2 = 0.0;
+    for (const auto& c : r.ranges)
+      if (group == 2 || c.weak == (group == 0)) n += 1.0, sum += c.relative_width, sum2 += c.relative_width * c.relative_width;
+    const double mean = sum / n, stderr_ = std::sqrt(std::max(sum2 - n * mean * mean, 0.0) / (n - 1.0) / n);
+    const double got_mean = group == 0 ? r.mean_relative_width_weak : group == 1 ? r.mean_relative_width_strong : r.mean_relative_width;
+    const double got_err = group == 0 ? r.mean_relative_width_weak_stderr
+                           : group == 1 ? r.mean_relative_width_strong_stderr : r.mean_relative_width_stderr;
+    if (n < 2.0) {
+      CHECK(std::isnan(got_err));
+      continue;
+    }
+    CHECK(got_mean == Approx(mean).epsilon(1e-12));
+    CHECK(got_err == Approx(stderr_).epsilon(1e-6).margin(1e-9 * mean));
+  }
 }
 
 TEST_CASE("friction widens the admissible ranges", "[unit][property]") {

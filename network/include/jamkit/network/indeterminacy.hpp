@@ -123,6 +123,10 @@ struct IndeterminacyReport {
   std::int64_t n_weak = -1, n_strong = -1;
   double mean_relative_width_weak = core::kNaN, mean_relative_width_strong = core::kNaN;
   double mean_relative_width = core::kNaN;
+  // Standard errors of those sample means, s / sqrt(n) with the sample standard deviation s
+  // (n - 1 in its denominator); NaN below 2 ranges. The sample is a few of the Nc contacts.
+  double mean_relative_width_weak_stderr = core::kNaN, mean_relative_width_strong_stderr = core::kNaN;
+  double mean_relative_width_stderr = core::kNaN;
   // What accuracy cost.
   std::string range_solver;      // "ipm" or "ipopt"
   std::string lp_factor;         // ipm: the normal equations' factorization (solvers::LpBackend)
