@@ -1,5 +1,6 @@
 #include "analysis_output.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -234,29 +235,84 @@ std::string summary_text(const network::AnalysisReport& r, const std::string& ti
   return s;
 }
 
-std::string table_text(const std::vector<ordered_json>& states) {
-  const auto cell = [](const ordered_json& j, const char* key, const char* spec) {
-    const auto it = j.find(key);
-    if (it == j.end() || it->is_null()) return std::string("n/a");
-    if (it->is_number_integer()) return std::to_string(it->get<std::int64_t>());
-    return fmt::format(fmt::runtime(spec), it->get<double>());
+ordered_json rigidity_json(const network::RigidityReport& r) {
+  const auto count = [](const network::VariantReport& v, std::int64_t x) { return v.computed ? ordered_json(x) : ordered_json(nullptr); };
+  const auto real = [](const network::VariantReport& v, double x) {
+    return v.computed && std::isfinite(x) ? ordered_json(x) : ordered_json(nullptr);
   };
-  std::string s = fmt::format("{:>5} {:>10} {:>7} {:>7} {:>7} {:>8} {:>8} {:>7} {:>7} {:>8} {:>8}\n", "state",
+  const network::VariantReport& f = r.frictional;
+  const network::VariantReport& n = r.frictionless;
+  ordered_json j;
+  j["n_nonrattlers"] = r.n_nonrattlers;  // under the rigidity's rattler rule (rattler_rule)
+  j["n_contacts"] = r.n_contacts;
+  j["rattler_rule"] = r.rattler_rule;
+  j["equations"] = count(f, f.equations);
+  j["unknowns"] = count(f, f.unknowns);
+  j["rank"] = count(f, f.rank);
+  j["indeterminacy"] = count(f, f.indeterminacy);
+  j["floppy_modes"] = count(f, f.floppy_modes);
+  j["counting_estimate"] = count(f, f.counting_estimate);
+  j["residual"] = real(f, f.residual);
+  j["rank_s"] = real(f, f.rank_s);
+  j["termination"] = f.computed ? f.termination : f.skipped_because;
+  j["frictionless_rank"] = count(n, n.rank);
+  j["frictionless_indeterminacy"] = count(n, n.indeterminacy);
+  j["frictionless_floppy_modes"] = count(n, n.floppy_modes);
+  j["frictionless_counting_estimate"] = count(n, n.counting_estimate);
+  j["rank_tolerance"] = real(f, f.tolerance_used);
+  j["rank_backend"] = r.rank_backend;
+  return j;
+}
+
+namespace {
+std::string cell(const ordered_json& j, const char* key, const char* spec) {
+  const auto it = j.find(key);
+  if (it == j.end() || it->is_null()) return std::string("n/a");
+  if (it->is_number_integer()) return std::to_string(it->get<std::int64_t>());
+  return fmt::format(fmt::runtime(spec), it->get<double>());
+}
+}  // namespace
+
+std::string rigidity_text(const ordered_json& state) {
+  const auto it = state.find("rigidity");
+  if (it == state.end() || !it->is_object()) return "";
+  const ordered_json& r = *it;
+  return fmt::format("  rigidity: rank {} of {} equations, indeterminacy {} (counting {}), floppy modes {}; "
+                     "frictionless: indeterminacy {} (counting {}); |Af|/|f| {}, {} s\n",
+                     cell(r, "rank", "{}"), cell(r, "equations", "{}"), cell(r, "indeterminacy", "{}"),
+                     cell(r, "counting_estimate", "{}"), cell(r, "floppy_modes", "{}"),
+                     cell(r, "frictionless_indeterminacy", "{}"), cell(r, "frictionless_counting_estimate", "{}"),
+                     cell(r, "residual", "{:.2e}"), cell(r, "rank_s", "{:.2f}"));
+}
+
+std::string table_text(const std::vector<ordered_json>& states) {
+  const bool rigidity = std::any_of(states.begin(), states.end(), [](const ordered_json& j) { return j.contains("rigidity"); });
+  std::string s = fmt::format("{:>5} {:>10} {:>7} {:>7} {:>7} {:>8} {:>8} {:>7} {:>7} {:>8} {:>8}", "state",
                               "<xi_n>", "z", "z_iso", "dz", "rattlers", "contacts", "sig_fn", "sig_ft",
                               "rf_weak", "rf_strong");
-  for (const auto& j : states)
-    s += fmt::format("{:>5} {:>10} {:>7} {:>7} {:>7} {:>8} {:>8} {:>7} {:>7} {:>8} {:>8}\n",
+  s += rigidity ? fmt::format(" {:>8} {:>8} {:>7}\n", "indet", "counting", "floppy") : "\n";
+  static const ordered_json none = ordered_json::object();
+  for (const auto& j : states) {
+    s += fmt::format("{:>5} {:>10} {:>7} {:>7} {:>7} {:>8} {:>8} {:>7} {:>7} {:>8} {:>8}",
                      cell(j, "state", "{}"), cell(j, "mean_overlap", "{:.3e}"), cell(j, "z", "{:.4f}"),
                      cell(j, "z_iso", "{:.4f}"), cell(j, "delta_z", "{:.4f}"), cell(j, "n_rattlers", "{}"),
                      cell(j, "n_contacts", "{}"), cell(j, "fn_sigma", "{:.4f}"), cell(j, "ft_sigma", "{:.4f}"),
                      cell(j, "rf_weak", "{:.4f}"), cell(j, "rf_strong", "{:.4f}"));
+    if (rigidity) {
+      const ordered_json& r = j.contains("rigidity") ? j["rigidity"] : none;
+      s += fmt::format(" {:>8} {:>8} {:>7}", cell(r, "indeterminacy", "{}"), cell(r, "counting_estimate", "{}"),
+                       cell(r, "floppy_modes", "{}"));
+    }
+    s += "\n";
+  }
   return s;
 }
 
 RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_t>& states,
                         const network::AnalysisOptions& opt, double mu_override, bool histograms,
                         core::Verbosity verbosity,
-                        const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state) {
+                        const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state,
+                        const network::RigidityOptions* rigidity) {
   RunAnalysis out;
   const std::string scene_text = run.scene_text();
   core::Progress bar("analyze", states.size(), states.size() > 1 ? verbosity : core::Verbosity::quiet);
@@ -268,6 +324,11 @@ RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_
                                   fmt::format("{}:/states/{}", run.path(), k));
     const auto r = network::analyze(s.packing, o);
     out.states.push_back(state_json(r, run.path(), static_cast<std::int64_t>(k), &s.info));
+    if (rigidity) {
+      network::RigidityOptions ro = *rigidity;
+      ro.friction = o.friction;
+      out.states.back()["rigidity"] = rigidity_json(network::analyze_rigidity(s.packing, ro));
+    }
     if (histograms) out.groups.merge(histogram_groups(r, histogram_base(static_cast<std::int64_t>(k))));
     if (on_state) on_state(k, r);
     bar.update(q + 1, fmt::format("state {}", k));

@@ -19,6 +19,7 @@
 #include "jamkit/core/progress.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/network/analysis.hpp"
+#include "jamkit/network/rigidity.hpp"
 
 namespace jamkit::apps {
 
@@ -43,6 +44,15 @@ std::string csv_table(const std::vector<nlohmann::ordered_json>& states);
 // HDF5 group of a state's histograms: /analysis/states/<k> (state < 0: /analysis/lammps).
 std::string histogram_base(std::int64_t state);
 
+// A state's rigidity (network::analyze_rigidity) as the compact, CSV-flat object stored under
+// "rigidity" in its analysis JSON: the non-rattlers and contacts it counts, the frictional variant's equations, unknowns, rank,
+// indeterminacy, floppy modes, counting estimate, |Af|/|f| and rank seconds, the frictionless
+// variant's rank, indeterminacy, floppy modes and counting estimate (prefix frictionless_),
+// the rank tolerance and backend. Not computed -> null.
+nlohmann::ordered_json rigidity_json(const network::RigidityReport& r);
+// One line of it for the terminal ("" when the state JSON has no "rigidity").
+std::string rigidity_text(const nlohmann::ordered_json& state);
+
 // Groups to write with core::write_named_arrays(path, groups): `base` itself (attributes only;
 // writing it first replaces any older analysis of the state), then base/hist_fn_lin, ...,
 // base/scatter. Histograms that are undefined for the state (f~t without tangential force,
@@ -53,7 +63,9 @@ std::map<std::string, core::NamedArrays> histogram_groups(const network::Analysi
 // Analyses `states` of a run file, as `jamkit analyze` and `jamkit report` both do: for each
 // state, mu by resolve_friction(mu_override, ...), network::analyze (fits included when
 // opt.fits), its JSON object (state_json) and, with `histograms`, its histogram groups.
-// `on_state` (optional) sees each report as it is made (for terminal summaries).
+// `on_state` (optional) sees each report as it is made (for terminal summaries). With
+// `rigidity` (not null), each state also gets network::analyze_rigidity at the state's mu,
+// stored under "rigidity" (rigidity_json).
 struct RunAnalysis {
   std::vector<nlohmann::ordered_json> states;
   std::map<std::string, core::NamedArrays> groups;
@@ -61,7 +73,8 @@ struct RunAnalysis {
 RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_t>& states,
                         const network::AnalysisOptions& opt, double mu_override, bool histograms,
                         core::Verbosity verbosity,
-                        const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state = {});
+                        const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state = {},
+                        const network::RigidityOptions* rigidity = nullptr);
 
 // The --all JSON document: {"source": source, "states": [...]}.
 nlohmann::ordered_json run_json(const std::string& source, const std::vector<nlohmann::ordered_json>& states);

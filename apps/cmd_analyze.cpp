@@ -27,6 +27,7 @@ struct AnalyzeArgs {
   bool all = false;
   std::string json, csv, hist;
   bool no_hist = false;
+  bool rigidity = false;  // also the equilibrium matrix's rank and indeterminacy per state
   network::AnalysisOptions opt;
 };
 
@@ -65,12 +66,18 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
     opt.friction = resolve_friction(a.in.mu, imp.packing, "", source);
     const auto r = network::analyze(imp.packing, opt);
     auto j = state_json(r, source, -1);
+    if (a.rigidity) {
+      network::RigidityOptions ro;
+      ro.friction = opt.friction;
+      j["rigidity"] = rigidity_json(network::analyze_rigidity(imp.packing, ro));
+    }
     j["lammps_atoms"] = a.in.lammps_atoms;
     j["lammps_timestep"] = imp.timestep;
     j["lammps_contact_columns"] = columns.to_string();
     j["lammps_contact_rows"] = imp.n_contact_rows;
     j["lammps_max_dist_mismatch"] = std::isfinite(imp.max_dist_mismatch) ? nlohmann::ordered_json(imp.max_dist_mismatch) : nlohmann::ordered_json(nullptr);
     if (!quiet) fmt::print("{}", summary_text(r, fmt::format("{} (LAMMPS, timestep {})", source, imp.timestep), verbose));
+    if (!quiet && a.rigidity) fmt::print("{}", rigidity_text(j));
     if (!imp.tangential && r.frictional && !quiet)
       fmt::print("  note: the contact layout has no ftx, fty: tangential forces taken as 0\n");
     objects.push_back(std::move(j));
@@ -86,14 +93,17 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
       const std::size_t k = a.in.state >= 0 ? static_cast<std::size_t>(a.in.state) : reader.n_states() - 1;
       states.push_back(k);  // read_state names the valid range when k is out of it
     }
+    const network::RigidityOptions rigidity;
     auto res = analyze_run(reader, states, a.opt, a.in.mu, !a.no_hist, g.verbosity(),
                            [&](std::size_t k, const network::AnalysisReport& r) {
                              if (!quiet && !a.all)
                                fmt::print("{}", summary_text(r, fmt::format("{} state {}", a.in.run, k), verbose));
-                           });
+                           },
+                           a.rigidity ? &rigidity : nullptr);
     objects = std::move(res.states);
     groups = std::move(res.groups);
     if (!quiet && a.all) fmt::print("{}", table_text(objects));
+    if (!quiet && !a.all && a.rigidity) fmt::print("{}", rigidity_text(objects.front()));
   }
 
   if (!a.json.empty()) {
@@ -128,6 +138,8 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--csv", a->csv, "Write the results as CSV (one row per state)");
   cmd->add_option("--hist", a->hist, "HDF5 file for the histograms (default for a run file: the run file)");
   cmd->add_flag("--no-hist", a->no_hist, "Do not write histograms");
+  cmd->add_flag("--rigidity", a->rigidity,
+                "Also the equilibrium matrix per state: rank, degree of force indeterminacy, floppy modes (SPQR)");
   cmd->add_option("--mobilized-threshold", a->opt.mobilized_threshold, "eta above this is fully mobilized")
       ->check(CLI::Range(1e-300, 1.0))
       ->capture_default_str();

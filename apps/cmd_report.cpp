@@ -50,6 +50,7 @@ struct ReportOptions {
   std::string formats = "png,pdf";   // figure formats; PNG is always written (report.md embeds it)
   bool vtk = false;                  // also write DIR/vtk/ (ParaView)
   bool no_figures = false;           // true: analysis files and VTK only, no python
+  bool rigidity = false;             // in-process analysis: also the equilibrium matrix per state
 };
 
 // The analysis files of a report, all inside the report directory.
@@ -61,11 +62,13 @@ struct AnalysisFiles {
 
 // Runs the analysis in-process on every state of `run` (the same code as `jamkit analyze
 // --all`, fits included) and writes files.json, files.csv and the histograms into files.hist.
-void run_analysis_for_report(const core::RunReader& run, const AnalysisFiles& files,
+void run_analysis_for_report(const core::RunReader& run, const AnalysisFiles& files, bool rigidity,
                              const GlobalOptions& g) {
   std::vector<std::size_t> states(run.n_states());
   for (std::size_t k = 0; k < states.size(); ++k) states[k] = k;
-  const RunAnalysis res = analyze_run(run, states, network::AnalysisOptions{}, core::kNaN, true, g.verbosity());
+  const network::RigidityOptions ro;
+  const RunAnalysis res = analyze_run(run, states, network::AnalysisOptions{}, core::kNaN, true, g.verbosity(), {},
+                                      rigidity ? &ro : nullptr);
   write_text_file(files.json, run_json(run.path(), res.states).dump(2) + "\n", "-o");
   write_text_file(files.csv, csv_table(res.states), "-o");
   std::error_code ec;
@@ -137,6 +140,9 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
                             (dir / "analysis.h5").string()};
 
   std::string hist = files.hist;
+  if (!o.analysis.empty() && o.rigidity)
+    throw core::InputError("", 0, "--rigidity", o.analysis,
+                           "not with --analysis (the analysis is made already: give --rigidity to jamkit analyze)");
   if (!o.analysis.empty()) {
     copy_into(o.analysis, files.json, "--analysis");
     if (!o.csv.empty()) copy_into(o.csv, files.csv, "--csv");
@@ -163,7 +169,7 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
                  rep.seconds);
   }
 
-  if (o.analysis.empty()) run_analysis_for_report(run, files, g);
+  if (o.analysis.empty()) run_analysis_for_report(run, files, o.rigidity, g);
   if (o.no_figures) return 0;
 
   const char* py_env = std::getenv("JAMKIT_PYTHON");
@@ -210,6 +216,8 @@ Runner add_report(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--formats", o->formats, "Figure formats besides PNG (comma-separated)");
   cmd->add_flag("--vtk", o->vtk, "Write DIR/vtk/ (VTK XML per state and states.pvd) for ParaView");
   cmd->add_flag("--no-figures", o->no_figures, "Only the analysis files and VTK, no figures");
+  cmd->add_flag("--rigidity", o->rigidity,
+                "Analyse the equilibrium matrix of every state too (rank, indeterminacy; Fig. 7)");
   return [o, &g] { return run_report(*o, g); };
 }
 

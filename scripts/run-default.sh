@@ -16,6 +16,6 @@ step() {  # runs one stage; a stage that is not built yet ends the job with a cl
   fi
 }
 step "$jk" generate data/scenes/default.toml -o "$out/run.h5"
-step "$jk" analyze "$out/run.h5" --all --json "$out/analysis.json" --csv "$out/analysis.csv"
+step "$jk" analyze "$out/run.h5" --all --rigidity --json "$out/analysis.json" --csv "$out/analysis.csv"
 step "$jk" report "$out/run.h5" -o "$out/report" --analysis "$out/analysis.json" --csv "$out/analysis.csv" --vtk
 echo "run-default: results in $out/ (report: $out/report/report.md)"

@@ -524,6 +524,45 @@ def fig4(rec, out, fmts, states, chosen, single, hists, frictional):
     return any_
 
 
+def fig7(rec, out, fmts, states):
+    name = "fig7_isostaticity"
+    with_rank = [s for s in states if math.isfinite(rigidity_value(s, "indeterminacy"))]
+    if not with_rank:
+        rec.miss(name, None, "no rigidity in the analysis: run `jamkit analyze --all --rigidity` "
+                 "or `jamkit report --rigidity`")
+        return False
+    fig, (ax_i, ax_f) = plt.subplots(1, 2, figsize=(11, 4.2))
+    variants = [("frictional", "", "C0", "o"), ("frictionless", "frictionless_", "C3", "s")]
+    for label, pre, color, marker in variants:
+        xs, ind, cnt, flo, ks = [], [], [], [], []
+        for s in sorted(with_rank, key=lambda s: num(s.get("mean_overlap"))):
+            n = rigidity_value(s, "n_nonrattlers")
+            xi = num(s.get("mean_overlap"))
+            if not (n > 0 and xi > 0):
+                continue
+            xs.append(xi), ks.append(s.get("state"))
+            ind.append(rigidity_value(s, pre + "indeterminacy") / n)
+            cnt.append(rigidity_value(s, pre + "counting_estimate") / n)
+            flo.append(rigidity_value(s, pre + "floppy_modes") / n)
+        rec.put(name, "indeterminacy", label, xi=xs, per_disk=ind, counting_per_disk=cnt, state=ks)
+        rec.put(name, "floppy_modes", label, xi=xs, per_disk=flo, state=ks)
+        if xs:
+            ax_i.plot(xs, ind, marker, color=color, ms=5, label=f"{label}: rank")
+            ax_i.plot(xs, cnt, "-", color=color, lw=1, label=f"{label}: counting")
+            ax_f.plot(xs, flo, marker + "-", color=color, ms=5, lw=0.8, label=label)
+    for ax in (ax_i, ax_f):
+        ax.set_xscale("log")
+        ax.set_xlabel(XI)
+    ax_i.axhline(0.0, color="0.6", lw=0.6)
+    ax_i.set_ylabel("degree of force indeterminacy / N'")
+    ax_i.legend(fontsize=8)
+    ax_f.set_ylabel("floppy modes / N'")
+    ax_f.legend(fontsize=8)
+    fig.tight_layout()
+    save(fig, out, name, fmts)
+    return True
+
+
 def mobilized_threshold(states):
     for s in states:
         t = num(s.get("mobilized_threshold"))
@@ -764,20 +803,15 @@ QUALITY_COLUMNS = [
     ("fit_fn_exp.delta_aic", "ΔAIC exp", "{:.3g}"), ("fit_fn_gauss.delta_aic", "ΔAIC gauss", "{:.3g}"),
     ("fit_ft.chi2_red", "χ²_red (ft)", "{:.3g}"),
 ]
-INTEGER_KEYS = ("state", "n_contacts", "n_rattlers", "indeterminacy")
-INDETERMINACY_KEYS = ("indeterminacy", "degree_of_indeterminacy", "indeterminacy_degree")
+INTEGER_KEYS = ("state", "n_contacts", "n_rattlers", "indeterminacy", "counting", "floppy")
+def rigidity_value(s, key):
+    """A number of the state's "rigidity" object (jamkit analyze --rigidity), NaN without one."""
+    r = s.get("rigidity")
+    return num(r.get(key)) if isinstance(r, dict) else math.nan
 
 
 def indeterminacy(s):
-    for key in INDETERMINACY_KEYS:
-        v = s.get(key)
-        if isinstance(v, dict):
-            for sub in ("degree", "degree_of_indeterminacy", "value"):
-                if sub in v:
-                    return num(v[sub])
-        elif v is not None:
-            return num(v)
-    return math.nan
+    return rigidity_value(s, "indeterminacy")
 
 
 def lookup(s, key):
@@ -792,12 +826,16 @@ def lookup(s, key):
 def summary_rows(states):
     """The two tables of report.md (states, fit quality) as columns and one row dict per state."""
     with_ind = any(math.isfinite(indeterminacy(s)) for s in states)
-    cols = COLUMNS + ([("indeterminacy", "indeterminacy", "{:.0f}")] if with_ind else [])
+    cols = COLUMNS + ([("indeterminacy", "indeterminacy (rank)", "{:.0f}"),
+                       ("counting", "counting estimate", "{:.0f}"),
+                       ("floppy", "floppy modes", "{:.0f}")] if with_ind else [])
     rows = []
     for s in states:
         row = {key: lookup(s, key) for key, _, _ in COLUMNS + QUALITY_COLUMNS}
         if with_ind:
             row["indeterminacy"] = indeterminacy(s)
+            row["counting"] = rigidity_value(s, "counting_estimate")
+            row["floppy"] = rigidity_value(s, "floppy_modes")
         rows.append(row)
     return cols, QUALITY_COLUMNS, rows
 
@@ -830,6 +868,10 @@ FIGURES = [
     ("fig6_force_chains", "Force chains of one state: disks, contacts as lines of width ∝ fn "
      "(blue weak, red strong), fully mobilized contacts circled in green; contacts crossing the "
      "periodic boundary are drawn on both sides."),
+    ("fig7_isostaticity", "Distance from isostaticity: degree of force indeterminacy (2Nc − rank "
+     "of the equilibrium matrix; frictionless: Nc − rank) per non-rattler disk, against the "
+     "counting estimate from z − z_iso (lines), and floppy modes per non-rattler disk, against "
+     "⟨ξn⟩ (`jamkit analyze --all --rigidity` or `jamkit report --rigidity`; docs/rigidity.md)."),
 ]
 
 
@@ -981,6 +1023,7 @@ def main(argv):
                 if os.path.exists(p):
                     os.remove(p)
     drawn["fig6_force_chains"] = fig6(rec, out, fmts, args.run, single, jammed, states) if states else False
+    drawn["fig7_isostaticity"] = fig7(rec, out, fmts, jammed)
 
     cols, qcols, rows = summary_rows(states)
     keys = [key for key, _, _ in cols] + [key for key, _, _ in qcols if key != "state"]

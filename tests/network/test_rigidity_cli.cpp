@@ -33,6 +33,34 @@ TEST_CASE("jamkit rigidity reports the lattice counts", "[cli]") {
   CHECK(j["n_contacts"] == 108);
 }
 
+TEST_CASE("jamkit analyze --rigidity adds the lattice counts to the state's analysis", "[cli]") {
+  test::TempDir dir;
+  const std::string run = write_lattice_run(dir);
+  const auto r = test::run_jamkit("analyze " + run + " --all --rigidity --no-hist --json " + dir.file("a.json") +
+                                  " --csv " + dir.file("a.csv"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("indet"));
+  const auto j = nlohmann::json::parse(test::read_text(dir.file("a.json")));
+  const auto& g = j["states"][0]["rigidity"];
+  CHECK(g["n_nonrattlers"] == 36);
+  CHECK(g["n_contacts"] == 108);
+  CHECK(g["equations"] == 108);
+  CHECK(g["unknowns"] == 216);
+  CHECK(g["rank"] == 106);                       // 3N - 2 (two translations), counted by hand
+  CHECK(g["indeterminacy"] == 110);              // 2Nc - rank
+  CHECK(g["frictionless_indeterminacy"] == 38);  // Nc - (2N - 2)
+  CHECK(g["floppy_modes"] == 0);
+  CHECK(g["residual"].get<double>() < 1e-12);
+  CHECK_THAT(test::read_text(dir.file("a.csv")), Catch::Contains("rigidity.indeterminacy"));
+  // One state without --all prints the rigidity line; without --rigidity there is no key.
+  const auto one = test::run_jamkit("analyze " + run + " --state 0 --rigidity --no-hist");
+  CHECK_THAT(one.output, Catch::Contains("rigidity: rank 106 of 108 equations, indeterminacy 110"));
+  const auto plain = test::run_jamkit("analyze " + run + " --state 0 --no-hist --json " + dir.file("b.json"));
+  REQUIRE(plain.exit_code == 0);
+  CHECK_FALSE(nlohmann::json::parse(test::read_text(dir.file("b.json"))).contains("rigidity"));
+}
+
 TEST_CASE("jamkit indeterminacy brackets the observed forces", "[cli]") {
   test::TempDir dir;
   const std::string run = write_lattice_run(dir);
@@ -104,6 +132,21 @@ const std::string kAtoms = std::string(JAMKIT_SOURCE_DIR) + "/data/lammps/atoms.
 const std::string kContacts = std::string(JAMKIT_SOURCE_DIR) + "/data/lammps/contacts.dump";
 const std::string kLammps = " --lammps-atoms " + kAtoms + " --lammps-contacts " + kContacts;
 }  // namespace
+
+TEST_CASE("jamkit analyze --rigidity on the LAMMPS fixture equals jamkit rigidity", "[cli]") {
+  test::TempDir dir;
+  const auto a = test::run_jamkit("analyze" + kLammps + " --mu 0.5 --rigidity --json " + dir.file("a.json"));
+  const auto r = test::run_jamkit("rigidity" + kLammps + " --mu 0.5 --json " + dir.file("r.json"));
+  INFO(a.output << r.output);
+  REQUIRE(a.exit_code == 0);
+  REQUIRE(r.exit_code == 0);
+  const auto g = nlohmann::json::parse(test::read_text(dir.file("a.json")))["rigidity"];
+  const auto j = nlohmann::json::parse(test::read_text(dir.file("r.json")));
+  CHECK(g["n_contacts"] == j["n_contacts"]);
+  CHECK(g["rank"] == j["frictional"]["rank"]);
+  CHECK(g["indeterminacy"] == 2 * j["n_contacts"].get<int>() - j["frictional"]["rank"].get<int>());
+  CHECK(g["frictionless_rank"] == j["frictionless"]["rank"]);
+}
 
 TEST_CASE("jamkit rigidity reads the LAMMPS fixture", "[cli]") {
   test::TempDir dir;

@@ -45,7 +45,7 @@ TEST_CASE("report draws the analysis of a run and writes its VTK series", "[cli]
                                   other + "/analysis.json --labels this other");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
-  CHECK_THAT(r.output, Catch::Contains("6 of 6 figures"));
+  CHECK_THAT(r.output, Catch::Contains("6 of 7 figures"));
   CHECK_THAT(r.output, Catch::Contains("states.pvd (4 states"));
   check_report(rep, fx, "full", other + "/analysis.json");
   for (const char* f : {"report.md", "summary.csv", "summary.json", "analysis.json", "analysis.h5",
@@ -86,7 +86,7 @@ TEST_CASE("report of a run without a jammed state says what is missing", "[cli]"
                                   " --formats png --vtk");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
-  CHECK_THAT(r.output, Catch::Contains("1 of 6 figures"));
+  CHECK_THAT(r.output, Catch::Contains("1 of 7 figures"));
   CHECK_THAT(r.output, Catch::Contains("time = state index"));
   check_report(dir.file("rep"), fx, "unjammed");
   const auto v = test::run_command(kPython + " " + kPy + "check_vtk.py " + dir.file("rep/vtk") + " " +
@@ -145,6 +145,38 @@ TEST_CASE("installed jamkit finds the installed plotting script", "[cli]") {
   CHECK(r.exit_code == 0);
   CHECK_THAT(r.output, Catch::Contains(prefix + "/share/jamkit/jamkit_report.py"));
   CHECK(std::filesystem::exists(dir.file("rep/report.md")));
+}
+
+TEST_CASE("report --rigidity draws the distance from isostaticity from each state's rank", "[cli]") {
+  test::TempDir dir;
+  const std::string fx = make_fixture(dir, "full");
+  const std::string rep = dir.file("report");
+  const auto r = test::run_jamkit("report " + fx + "/run.h5 -o " + rep + " --rigidity --formats png");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK(std::filesystem::exists(rep + "/fig7_isostaticity.png"));
+  CHECK_THAT(r.output, Catch::Contains("7 of 7 figures"));
+  // What fig. 7 plots is the analysis's rank-based indeterminacy per non-rattler, and that is
+  // 2 Nc - rank for every state (and rank <= 3 N').
+  const auto a = test::run_command(kPython + " -c \"import json,math; "
+      "A={s['state']: s for s in json.load(open('" + rep + "/analysis.json'))['states']}; "
+      "D=json.load(open('" + rep + "/figure_data.json')); assert D['drawn']['fig7_isostaticity']; "
+      "f=D['figures']['fig7_isostaticity']['indeterminacy']['frictional']; assert len(f['state'])>=2, f; "
+      "g=[A[k]['rigidity'] for k in f['state']]; "
+      "assert all(x['indeterminacy']==x['unknowns']-x['rank'] and x['rank']<=x['equations'] for x in g); "
+      "assert all(abs(p-x['indeterminacy']/x['n_nonrattlers'])<1e-12 for p,x in zip(f['per_disk'],g)); "
+      "S=json.load(open('" + rep + "/summary.json')); assert 'indeterminacy' in S['columns']\"");
+  INFO(a.output);
+  CHECK(a.exit_code == 0);
+  // Without it the figure is not drawn and the report says how to get it; with --analysis it
+  // is an input error.
+  const std::string plain = dir.file("plain");
+  REQUIRE(test::run_jamkit("report " + analysis_args(fx) + " -o " + plain + " --formats png").exit_code == 0);
+  CHECK_THAT(test::read_text(plain + "/report.md"), Catch::Contains("jamkit analyze --all --rigidity"));
+  CHECK_FALSE(std::filesystem::exists(plain + "/fig7_isostaticity.png"));
+  const auto bad = test::run_jamkit("report " + analysis_args(fx) + " -o " + dir.file("bad") + " --rigidity");
+  CHECK(bad.exit_code == 2);
+  CHECK_THAT(bad.output, Catch::Contains("--rigidity"));
 }
 
 TEST_CASE("report runs the analysis in-process when no analysis is given", "[cli]") {
