@@ -87,6 +87,7 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
   ro.method = pr.relaxer;
   ro.tol = pr.tol;
   ro.dt = automatic_dt(scene, current.min_mass(), current.max_radius());
+  ro.stiffness_overlap = automatic_dt_overlap(scene);
   ro.max_steps = pr.max_relax_steps;
   ro.unjammed_overlap = 1e-3 * pr.first_mean_overlap;
   // Earlier: overlaps a decade below the first stored state with fewer contacts than a rigid

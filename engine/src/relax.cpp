@@ -162,7 +162,14 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
   constexpr double kInc = 1.1, kDec = 0.5, kAlpha0 = 0.1, kFAlpha = 0.99;
   const double dt_max = fire ? o.fire_dt_max * o.dt : o.dt;
   const double dt_min = 0.02 * o.dt;
-  double dt = o.dt, alpha = kAlpha0;
+  // FIRE's step cap now: dt_max, raised for Hertz as the stiffest contact softens.
+  auto cap = [&] {
+    if (!(o.stiffness_overlap > 0.0)) return dt_max;
+    const double xm = sim.sums().max_overlap;
+    const double gain = xm > 0.0 ? std::sqrt(std::sqrt(o.stiffness_overlap / xm)) : kMaxStiffnessGain;
+    return dt_max * std::clamp(gain, 1.0, kMaxStiffnessGain);
+  };
+  double dt = o.dt, alpha = kAlpha0, max_dt = o.dt;
   int n_pos = 0;
   bool reset = false;
   double dt_prev = dt, a = 1.0, b = 0.0;
@@ -175,6 +182,7 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
     const ContactSums& c = sim.sums();
     rep.termination = why;
     rep.steps = step;
+    rep.max_dt = max_dt;
     rep.rebuilds = sim.rebuilds() - rebuilds0;
     rep.mean_fn = c.mean_fn();
     rep.mean_overlap = c.mean_overlap();
@@ -208,15 +216,17 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
     sim.rebuild_if_moved(pre_step<Rot>(sim, dt, reset, dt_prev, a, b, drag));
     sim.pair_pass(dt);
     q = post_step<Rot>(sim, dt, drag, blocks);
+    max_dt = std::max(max_dt, dt);
     ++step;
     if (!fire) continue;
     dt_prev = dt;
+    if (o.stiffness_overlap > 0.0) dt = std::min(dt, cap());  // a contact got stiffer
     if (q.power > 0.0) {
       reset = false;
       a = 1.0 - alpha;
       b = q.f2 > 0.0 ? alpha * std::sqrt(q.v2 / q.f2) : 0.0;
       if (++n_pos > kDelay) {
-        dt = std::min(dt * kInc, dt_max);
+        dt = std::min(dt * kInc, cap());
         alpha *= kFAlpha;
       }
     } else {
@@ -238,6 +248,7 @@ void RelaxOptions::validate() const {
   if (!(tol > 0.0)) bad("tol", tol, "must be > 0");
   if (!(dt > 0.0) || !std::isfinite(dt)) bad("dt", dt, "must be finite and > 0");
   if (!(fire_dt_max >= 1.0)) bad("fire_dt_max", fire_dt_max, "must be >= 1");
+  if (!(stiffness_overlap >= 0.0) || !std::isfinite(stiffness_overlap)) bad("stiffness_overlap", stiffness_overlap, "must be finite and >= 0");
   if (!(drag >= 0.0)) bad("drag", drag, "must be >= 0");
   if (max_steps < 0) bad("max_steps", static_cast<double>(max_steps), "must be >= 0");
   if (!(unjammed_overlap >= 0.0)) bad("unjammed_overlap", unjammed_overlap, "must be >= 0");
@@ -254,11 +265,13 @@ double automatic_dt(const core::Scene& scene, double min_mass, double max_radius
   // spring kt has omega^2 = 2 kt / m, so the stiffest mode has k = max(kn, 2 kt). (With
   // max(kn, kt) FIRE's grown step left Verlet's stability range at kt/kn = 1.)
   double k = c.kn * std::max(1.0, 2.0 * c.kt_over_kn);
-  if (c.law == core::ContactLaw::hertz) {
-    const double xi_ref = 4.0 * std::max(scene.protocol.target_mean_overlap, 1e-4);
-    k *= 1.5 * std::sqrt(0.5 * max_radius * xi_ref);
-  }
+  if (c.law == core::ContactLaw::hertz) k *= 1.5 * std::sqrt(0.5 * max_radius * automatic_dt_overlap(scene));
   return 0.2 / std::sqrt(k / min_mass);
+}
+
+double automatic_dt_overlap(const core::Scene& scene) {
+  if (scene.contact.law != core::ContactLaw::hertz || scene.protocol.dt > 0.0) return 0.0;
+  return 4.0 * std::max(scene.protocol.target_mean_overlap, 1e-4);
 }
 
 // One pass over the particles between two pair passes of plain velocity Verlet: assemble the

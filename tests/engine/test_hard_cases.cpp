@@ -16,6 +16,8 @@
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/engine/protocol.hpp"
+#include "jamkit/engine/relax.hpp"
+#include "jamkit/engine/simulation.hpp"
 
 using namespace jamkit;
 
@@ -225,4 +227,42 @@ TEST_CASE("kt/kn = 1 through the protocol with the automatic timestep", "[engine
   // translation), so FIRE's dt_max = 2.5 dt crossed velocity Verlet's limit W dt < 2.
   // automatic_dt now takes k_max = max(kn, 2 kt): 0.4 s.
   check_protocol("friction = 0.5\nkt_over_kn = 1.0", 0.5);
+}
+
+TEST_CASE("Hertz near jamming: FIRE's step cap follows the softened contacts and the relaxation converges",
+          "[engine][property]") {
+  // Hertz stiffness grows as sqrt(overlap): with a timestep chosen for overlap xi_ref and every
+  // overlap far smaller, FIRE may take steps up to kMaxStiffnessGain times its usual cap. As in
+  // the protocol: a relaxed packing near jamming, compressed by a small step, relaxed again
+  // with and without the adaptive cap. Both must reach the tolerance, and end alike.
+  const auto mu = GENERATE(0.0, 0.5);
+  const core::ContactParams c = test::contact(core::ContactLaw::hertz, mu, 0.5, 0.25);
+  const double xi_ref = 64.0;  // far above the overlaps here: the gain saturates
+  engine::Simulation start(test::overlapping_packing(300, 0.845, 31), c);
+  const double k = c.kn * std::max(1.0, 2.0 * c.kt_over_kn) * 1.5 * std::sqrt(0.5 * start.max_radius() * xi_ref);
+  engine::RelaxOptions o;
+  o.tol = 1e-8;
+  o.dt = 0.2 / std::sqrt(k / start.min_mass());
+  const engine::RelaxReport r0 = engine::relax(start, o);
+  REQUIRE(r0.termination == "converged");
+  REQUIRE(r0.max_overlap < xi_ref / 256.0);  // so the gain is the full kMaxStiffnessGain
+  start.compress_to(start.packing_fraction() * (1.0 + 2e-3));
+  engine::RelaxReport r[2];
+  for (int adaptive = 0; adaptive < 2; ++adaptive) {
+    engine::Simulation s = start;
+    engine::RelaxOptions oa = o;
+    oa.stiffness_overlap = adaptive ? xi_ref : 0.0;
+    r[adaptive] = engine::relax(s, oa);
+    INFO("mu " << mu << " adaptive " << adaptive << ": " << r[adaptive].termination << " after " << r[adaptive].steps
+               << " steps, <xi_n> " << r[adaptive].mean_overlap << ", Nc " << r[adaptive].n_contacts);
+    REQUIRE(r[adaptive].termination == "converged");
+    CHECK(r[adaptive].max_force_residual <= o.tol);
+  }
+  const double usual = o.fire_dt_max * o.dt;
+  CHECK(r[0].max_dt <= usual * (1.0 + 1e-12));
+  CHECK(r[1].max_dt > 2.0 * usual);
+  CHECK(r[1].max_dt <= engine::kMaxStiffnessGain * usual * (1.0 + 1e-12));
+  CHECK(r[1].steps < r[0].steps);
+  CHECK(r[1].mean_overlap == Approx(r[0].mean_overlap).epsilon(0.05));
+  CHECK(static_cast<double>(r[1].n_contacts) == Approx(static_cast<double>(r[0].n_contacts)).epsilon(0.03));
 }

@@ -29,6 +29,12 @@ struct RelaxOptions {
   double tol = 1e-8;             // relative residual; 10x smaller costs roughly a constant number of steps more
   double dt = 0.0;               // base MD timestep (required > 0; see automatic_dt)
   double fire_dt_max = 2.5;      // FIRE may grow dt up to this multiple of the base dt
+  // Hertz: the overlap whose tangent stiffness dt was chosen for (automatic_dt_overlap). The
+  // stiffness grows as sqrt(overlap), so near jamming, where every overlap is far smaller,
+  // FIRE's cap follows the stiffest contact present: fire_dt_max dt (stiffness_overlap /
+  // max overlap)^(1/4), at most kMaxStiffnessGain times fire_dt_max dt, never below it. The
+  // same bound on omega dt as at the reference overlap. 0 = off (linear laws).
+  double stiffness_overlap = 0.0;
   double drag = 0.1;             // damped dynamics: background drag per unit mass [1/time]
   long max_steps = 2000000;      // cap; a relaxation that hits it ends with "max_steps"
   double unjammed_overlap = 0.0; // max overlap below which the packing counts as unjammed [rbar]
@@ -52,6 +58,7 @@ struct RelaxReport {
   std::string termination;             // "converged", "unjammed", "overshoot", "max_steps", "interrupted"
   std::int64_t steps = -1;             // MD steps taken
   std::int64_t rebuilds = -1;          // neighbour-list rebuilds during the relaxation
+  double max_dt = core::kNaN;          // the largest step taken (FIRE grows it; stiffness_overlap)
   double max_force_residual = core::kNaN;   // max_i |F_i| / <fn> at the end
   double max_torque_residual = core::kNaN;  // max_i |tau_i| / (r_i <fn>) at the end
   double mean_fn = core::kNaN;         // <fn> at the end
@@ -65,6 +72,13 @@ struct RelaxReport {
 // omega_0 = sqrt(k_max / m_min); k_max = max(kn, 2 kt) (linear; 2 kt: rotation) or that times (3/2) sqrt(R_max xi_ref) (Hertz,
 // the tangent stiffness at xi_ref = 4 x the target mean overlap). A scene's protocol.dt wins.
 double automatic_dt(const core::Scene& scene, double min_mass, double max_radius);
+// The overlap automatic_dt's Hertz stiffness is taken at (4 x the target mean overlap, at least
+// 4e-4); 0 for a linear law or a scene that sets protocol.dt (RelaxOptions::stiffness_overlap).
+double automatic_dt_overlap(const core::Scene& scene);
+// Largest factor by which stiffness_overlap lets FIRE's step cap grow (Verlet stays within the
+// bound it has at the reference overlap; capped so a packing that compresses within a step
+// cannot leave it).
+inline constexpr double kMaxStiffnessGain = 4.0;
 
 RelaxReport relax(Simulation& sim, const RelaxOptions& options);
 
