@@ -18,6 +18,14 @@
 namespace jamkit::apps {
 namespace {
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json stats_json(const std::array<network::WidthStatistics, 3>& s) {
+  nlohmann::json j;
+  const char* group[3] = {"weak", "strong", "all"};
+  for (std::size_t q = 0; q < 3; ++q)
+    j[group[q]] = {{"n", s[q].n}, {"mean", number(s[q].mean)}, {"standard_error", number(s[q].standard_error)},
+                   {"median", number(s[q].median)}};
+  return j;
+}
 }  // namespace
 
 Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
@@ -90,10 +98,15 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
                  r.distance_method == "qp" || r.distance_method.empty() ? "QP " + r.distance_status : r.distance_method,
                  r.observed_distance_equality,
                  r.admissible_set_empty ? "admissible set EMPTY" : r.observed_feasible ? "feasible" : "NOT feasible");
-      fmt::print("mean relative width (max - min)/fn ± standard error: weak {:.4f} ± {:.2g} ({}), strong {:.4f} ± {:.2g} "
-                 "({}), all {:.4f} ± {:.2g}\n",
-                 r.mean_relative_width_weak, r.mean_relative_width_weak_stderr, r.n_weak, r.mean_relative_width_strong,
-                 r.mean_relative_width_strong_stderr, r.n_strong, r.mean_relative_width, r.mean_relative_width_stderr);
+      const char* group[3] = {"weak", "strong", "all"};
+      for (int kind = 0; kind < 2; ++kind) {
+        const auto& st = kind == 0 ? r.relative_width_stats : r.width_stats;
+        std::string line = kind == 0 ? "relative width (max - min)/fn:   " : "width (max - min)/<fn>:          ";
+        for (std::size_t q = 0; q < 3; ++q)
+          line += fmt::format("{} {:.4f} ± {:.2g}, median {:.4f} ({}){}", group[q], st[q].mean, st[q].standard_error,
+                              st[q].median, st[q].n, q < 2 ? "; " : "\n");
+        fmt::print("{}", line);
+      }
       fmt::print("{}{} tol {:.1e}{}, {} thread{}: {:.2f} s per contact, {:.2f} s total ({} iterations)\n", r.range_solver,
                  r.lp_factor.empty() ? "" : " (" + r.lp_factor + ")",
                  r.optimizer_tol, r.range_solver == "ipopt" ? (r.warm_start ? ", warm start on" : ", warm start off") : "",
@@ -133,7 +146,9 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
           {"mean_relative_width", number(r.mean_relative_width)},
           {"mean_relative_width_weak_stderr", number(r.mean_relative_width_weak_stderr)},
           {"mean_relative_width_strong_stderr", number(r.mean_relative_width_strong_stderr)},
-          {"mean_relative_width_stderr", number(r.mean_relative_width_stderr)}, {"optimizer_tol", r.optimizer_tol},
+          {"mean_relative_width_stderr", number(r.mean_relative_width_stderr)},
+          {"relative_width_stats", stats_json(r.relative_width_stats)}, {"width_stats", stats_json(r.width_stats)},
+          {"optimizer_tol", r.optimizer_tol},
           {"range_solver", r.range_solver}, {"lp_factor", r.lp_factor}, {"threads", r.threads}, {"analyse_s", number(r.analyse_s)},
           {"warm_start", r.warm_start}, {"build_s", number(r.build_s)}, {"distance_s", number(r.distance_s)},
           {"ranges_s", number(r.ranges_s)}, {"mean_range_s", number(r.mean_range_s)}, {"total_s", number(r.total_s)},

@@ -517,28 +517,45 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
   }
   r.ranges_s = seconds_since(t2);
   r.mean_range_s = sample.empty() ? core::kNaN : r.ranges_s / static_cast<double>(sample.size());
-  // Mean relative widths and their standard errors (weak, strong, all), two passes.
-  std::vector<double> weak, strong, all;
+  // Width statistics (weak, strong, all): relative to each contact's fn and in units of <fn>.
+  std::array<std::vector<double>, 3> rel, abs;
   for (const auto& cr : r.ranges) {
     if (std::isnan(cr.relative_width)) continue;
-    (cr.weak ? weak : strong).push_back(cr.relative_width);
-    all.push_back(cr.relative_width);
+    for (int g : {cr.weak ? 0 : 1, 2}) {
+      rel[static_cast<std::size_t>(g)].push_back(cr.relative_width);
+      abs[static_cast<std::size_t>(g)].push_back((cr.fn_max - cr.fn_min) / r.mean_fn);
+    }
   }
-  auto mean_and_stderr = [](const std::vector<double>& w, double& mean, double& stderr_) {
-    if (w.empty()) return;
+  auto statistics = [](std::vector<double> w) {  // two passes for the variance
+    WidthStatistics st;
+    st.n = static_cast<std::int64_t>(w.size());
+    if (w.empty()) return st;
     const double n = static_cast<double>(w.size());
-    mean = 0.0;
-    for (double v : w) mean += v;
-    mean /= n;
-    if (w.size() < 2) return;
-    double ss = 0.0;
-    for (double v : w) ss += (v - mean) * (v - mean);
-    stderr_ = std::sqrt(ss / (n - 1.0) / n);
+    st.mean = 0.0;
+    for (double v : w) st.mean += v;
+    st.mean /= n;
+    if (w.size() >= 2) {
+      double ss = 0.0;
+      for (double v : w) ss += (v - st.mean) * (v - st.mean);
+      st.standard_error = std::sqrt(ss / (n - 1.0) / n);
+    }
+    const std::size_t h = w.size() / 2;
+    std::nth_element(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(h), w.end());
+    st.median = w[h];
+    if (w.size() % 2 == 0) st.median = 0.5 * (st.median + *std::max_element(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(h)));
+    return st;
   };
-  r.n_weak = static_cast<std::int64_t>(weak.size()), r.n_strong = static_cast<std::int64_t>(strong.size());
-  mean_and_stderr(weak, r.mean_relative_width_weak, r.mean_relative_width_weak_stderr);
-  mean_and_stderr(strong, r.mean_relative_width_strong, r.mean_relative_width_strong_stderr);
-  mean_and_stderr(all, r.mean_relative_width, r.mean_relative_width_stderr);
+  for (std::size_t g = 0; g < 3; ++g) {
+    r.relative_width_stats[g] = statistics(rel[g]);
+    r.width_stats[g] = statistics(abs[g]);
+  }
+  r.n_weak = r.relative_width_stats[0].n, r.n_strong = r.relative_width_stats[1].n;
+  r.mean_relative_width_weak = r.relative_width_stats[0].mean;
+  r.mean_relative_width_weak_stderr = r.relative_width_stats[0].standard_error;
+  r.mean_relative_width_strong = r.relative_width_stats[1].mean;
+  r.mean_relative_width_strong_stderr = r.relative_width_stats[1].standard_error;
+  r.mean_relative_width = r.relative_width_stats[2].mean;
+  r.mean_relative_width_stderr = r.relative_width_stats[2].standard_error;
   r.total_s = seconds_since(t0);
   return r;
 }

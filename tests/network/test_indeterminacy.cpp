@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <vector>
 
 #include "jamkit/core/error.hpp"
 #include "jamkit/network/indeterminacy.hpp"
@@ -56,22 +57,33 @@ TEST_CASE("triangular lattice ranges bracket the observed forces", "[unit][prope
     CHECK(c.fn_max == Approx(by_direction[dir].second).margin(1e-6 * r.mean_fn));
   }
   CHECK(r.n_weak + r.n_strong == 48);
-  // Sample means and standard errors, recomputed here from the ranges (one pass of sums).
-  for (int group = 0; group < 3; ++group) {  // 0 weak, 1 strong, 2 all
-    double n = 0.0, sum = 0.0, sum2 = 0.0;
-    for (const auto& c : r.ranges)
-      if (group == 2 || c.weak == (group == 0)) n += 1.0, sum += c.relative_width, sum2 += c.relative_width * c.relative_width;
-    const double mean = sum / n, stderr_ = std::sqrt(std::max(sum2 - n * mean * mean, 0.0) / (n - 1.0) / n);
-    const double got_mean = group == 0 ? r.mean_relative_width_weak : group == 1 ? r.mean_relative_width_strong : r.mean_relative_width;
-    const double got_err = group == 0 ? r.mean_relative_width_weak_stderr
-                           : group == 1 ? r.mean_relative_width_strong_stderr : r.mean_relative_width_stderr;
-    if (n < 2.0) {
-      CHECK(std::isnan(got_err));
-      continue;
+  // Sample statistics, recomputed here from the ranges: mean and standard error from one pass of
+  // sums, the median by sorting; relative to fn and in units of <fn>.
+  for (int kind = 0; kind < 2; ++kind) {
+    for (std::size_t group = 0; group < 3; ++group) {  // 0 weak, 1 strong, 2 all
+      std::vector<double> w;
+      for (const auto& c : r.ranges)
+        if (group == 2 || c.weak == (group == 0))
+          w.push_back(kind == 0 ? c.relative_width : (c.fn_max - c.fn_min) / r.mean_fn);
+      const auto& got = (kind == 0 ? r.relative_width_stats : r.width_stats)[group];
+      REQUIRE(got.n == static_cast<std::int64_t>(w.size()));
+      if (w.size() < 2) {
+        CHECK(std::isnan(got.standard_error));
+        continue;
+      }
+      const double n = static_cast<double>(w.size());
+      double sum = 0.0, sum2 = 0.0;
+      for (double v : w) sum += v, sum2 += v * v;
+      const double mean = sum / n, se = std::sqrt(std::max(sum2 - n * mean * mean, 0.0) / (n - 1.0) / n);
+      std::sort(w.begin(), w.end());
+      const double median = w.size() % 2 ? w[w.size() / 2] : 0.5 * (w[w.size() / 2 - 1] + w[w.size() / 2]);
+      CHECK(got.mean == Approx(mean).epsilon(1e-12));
+      CHECK(got.standard_error == Approx(se).epsilon(1e-6).margin(1e-9 * mean));
+      CHECK(got.median == Approx(median).epsilon(1e-12));
     }
-    CHECK(got_mean == Approx(mean).epsilon(1e-12));
-    CHECK(got_err == Approx(stderr_).epsilon(1e-6).margin(1e-9 * mean));
   }
+  CHECK(r.mean_relative_width == r.relative_width_stats[2].mean);
+  CHECK(r.mean_relative_width_weak_stderr == r.relative_width_stats[0].standard_error);
 }
 
 TEST_CASE("friction widens the admissible ranges", "[unit][property]") {

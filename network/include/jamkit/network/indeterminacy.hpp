@@ -12,6 +12,7 @@
 //   // r.ranges[q].relative_min / relative_max, r.mean_relative_width_weak, r.observed_feasible
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -90,6 +91,14 @@ struct ContactRange {
   double seconds = core::kNaN;  // both LPs
 };
 
+// Sample statistics of one kind of width over a group of sampled contacts.
+struct WidthStatistics {
+  std::int64_t n = 0;
+  double mean = core::kNaN;
+  double standard_error = core::kNaN;  // s / sqrt(n), s with n - 1; NaN below 2
+  double median = core::kNaN;
+};
+
 struct IndeterminacyReport {
   std::int64_t n_particles = -1, n_nonrattlers = -1, n_contacts = -1;
   std::int64_t n_variables = -1, n_inequalities = -1;
@@ -127,6 +136,11 @@ struct IndeterminacyReport {
   // (n - 1 in its denominator); NaN below 2 ranges. The sample is a few of the Nc contacts.
   double mean_relative_width_weak_stderr = core::kNaN, mean_relative_width_strong_stderr = core::kNaN;
   double mean_relative_width_stderr = core::kNaN;
+  // The relative width of a weak contact has a heavy tail (fn -> 0 in its denominator: up to
+  // ~1e4 on the N = 1000 default state), so its sample mean is not robust; the median is, and
+  // so is the width in units of <fn>, (max - min) / <fn>, bounded by the stress constraint.
+  // Index 0 weak, 1 strong, 2 all.
+  std::array<WidthStatistics, 3> relative_width_stats{}, width_stats{};
   // What accuracy cost.
   std::string range_solver;      // "ipm" or "ipopt"
   std::string lp_factor;         // ipm: the normal equations' factorization (solvers::LpBackend)
