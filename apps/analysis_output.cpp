@@ -264,6 +264,12 @@ ordered_json rigidity_json(const network::RigidityReport& r) {
   return j;
 }
 
+ordered_json rigidity_json(const core::Packing& p, double mu, const network::RigidityOptions& opt) {
+  network::RigidityOptions o = opt;
+  o.friction = mu;
+  return rigidity_json(network::analyze_rigidity(p, o));
+}
+
 namespace {
 std::string cell(const ordered_json& j, const char* key, const char* spec) {
   const auto it = j.find(key);
@@ -324,11 +330,7 @@ RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_
                                   fmt::format("{}:/states/{}", run.path(), k));
     const auto r = network::analyze(s.packing, o);
     out.states.push_back(state_json(r, run.path(), static_cast<std::int64_t>(k), &s.info));
-    if (rigidity) {
-      network::RigidityOptions ro = *rigidity;
-      ro.friction = o.friction;
-      out.states.back()["rigidity"] = rigidity_json(network::analyze_rigidity(s.packing, ro));
-    }
+    if (rigidity) out.states.back()["rigidity"] = rigidity_json(s.packing, o.friction, *rigidity);
     if (histograms) out.groups.merge(histogram_groups(r, histogram_base(static_cast<std::int64_t>(k))));
     if (on_state) on_state(k, r);
     bar.update(q + 1, fmt::format("state {}", k));

@@ -50,6 +50,8 @@ std::string histogram_base(std::int64_t state);
 // variant's rank, indeterminacy, floppy modes and counting estimate (prefix frictionless_),
 // the rank tolerance and backend. Not computed -> null.
 nlohmann::ordered_json rigidity_json(const network::RigidityReport& r);
+// network::analyze_rigidity of a packing at friction mu (opt's other settings), as rigidity_json.
+nlohmann::ordered_json rigidity_json(const core::Packing& p, double mu, const network::RigidityOptions& opt = {});
 // One line of it for the terminal ("" when the state JSON has no "rigidity").
 std::string rigidity_text(const nlohmann::ordered_json& state);
 

@@ -66,11 +66,7 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
     opt.friction = resolve_friction(a.in.mu, imp.packing, "", source);
     const auto r = network::analyze(imp.packing, opt);
     auto j = state_json(r, source, -1);
-    if (a.rigidity) {
-      network::RigidityOptions ro;
-      ro.friction = opt.friction;
-      j["rigidity"] = rigidity_json(network::analyze_rigidity(imp.packing, ro));
-    }
+    if (a.rigidity) j["rigidity"] = rigidity_json(imp.packing, opt.friction);
     j["lammps_atoms"] = a.in.lammps_atoms;
     j["lammps_timestep"] = imp.timestep;
     j["lammps_contact_columns"] = columns.to_string();

@@ -220,13 +220,14 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
     ++step;
     if (!fire) continue;
     dt_prev = dt;
-    if (o.stiffness_overlap > 0.0) dt = std::min(dt, cap());  // a contact got stiffer
+    const double dt_cap = cap();
+    dt = std::min(dt, dt_cap);  // a contact got stiffer (Hertz); dt_max otherwise, a no-op
     if (q.power > 0.0) {
       reset = false;
       a = 1.0 - alpha;
       b = q.f2 > 0.0 ? alpha * std::sqrt(q.v2 / q.f2) : 0.0;
       if (++n_pos > kDelay) {
-        dt = std::min(dt * kInc, cap());
+        dt = std::min(dt * kInc, dt_cap);
         alpha *= kFAlpha;
       }
     } else {

@@ -551,11 +551,8 @@ IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const Indeterm
   }
   r.n_weak = r.relative_width_stats[0].n, r.n_strong = r.relative_width_stats[1].n;
   r.mean_relative_width_weak = r.relative_width_stats[0].mean;
-  r.mean_relative_width_weak_stderr = r.relative_width_stats[0].standard_error;
   r.mean_relative_width_strong = r.relative_width_stats[1].mean;
-  r.mean_relative_width_strong_stderr = r.relative_width_stats[1].standard_error;
   r.mean_relative_width = r.relative_width_stats[2].mean;
-  r.mean_relative_width_stderr = r.relative_width_stats[2].standard_error;
   r.total_s = seconds_since(t0);
   return r;
 }

@@ -83,7 +83,6 @@ TEST_CASE("triangular lattice ranges bracket the observed forces", "[unit][prope
     }
   }
   CHECK(r.mean_relative_width == r.relative_width_stats[2].mean);
-  CHECK(r.mean_relative_width_weak_stderr == r.relative_width_stats[0].standard_error);
 }
 
 TEST_CASE("friction widens the admissible ranges", "[unit][property]") {

@@ -132,10 +132,7 @@ struct IndeterminacyReport {
   std::int64_t n_weak = -1, n_strong = -1;
   double mean_relative_width_weak = core::kNaN, mean_relative_width_strong = core::kNaN;
   double mean_relative_width = core::kNaN;
-  // Standard errors of those sample means, s / sqrt(n) with the sample standard deviation s
-  // (n - 1 in its denominator); NaN below 2 ranges. The sample is a few of the Nc contacts.
-  double mean_relative_width_weak_stderr = core::kNaN, mean_relative_width_strong_stderr = core::kNaN;
-  double mean_relative_width_stderr = core::kNaN;
+  // The same means with their standard errors and medians, and the widths in units of <fn>.
   // The relative width of a weak contact has a heavy tail (fn -> 0 in its denominator: up to
   // ~1e4 on the N = 1000 default state), so its sample mean is not robust; the median is, and
   // so is the width in units of <fn>, (max - min) / <fn>, bounded by the stress constraint.
