@@ -122,6 +122,10 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
                  r.states_total, path);
       return 128 + sig;
     }
+    if (!r.failure.empty()) {  // blown_up, phi_cap, box_too_small, no_progress (docs/engine.md, Limits)
+      fmt::print(stderr, "jamkit generate: {} ({}) -> {}\n", r.failure, r.termination, path);
+      return static_cast<int>(core::ExitCode::not_converged);
+    }
     fmt::print("generate: {} states ({} new) to <xi_n> = {:.3e}, {} MD steps, {:.1f} s, max residual {:.2e} (tol {:.0e}) -> {}\n",
                  r.states_total, r.states_stored, r.final_mean_overlap, r.md_steps, r.wall_s, r.max_residual,
                  scene.protocol.tol, path);

@@ -80,7 +80,7 @@ Key real_key(const char* table, const char* name, double lo, bool lo_open, doubl
             const bool above = hi_open ? !(v < hi) : !(v <= hi);
             if (below || above)
               fail(src, n, key,
-                   fmt::format("must be in {}{}, {}{}", lo_open ? "(" : "[", lo, hi,
+                   fmt::format("must be in {}{:g}, {:g}{}", lo_open ? "(" : "[", lo, hi,
                                hi_open ? ")" : "]"));
             set(s, v);
           }};
@@ -121,13 +121,16 @@ const std::vector<Key>& keys() {
           "system", "radius_distribution",
           {{"uniform", RadiusDistribution::uniform}, {"bidisperse", RadiusDistribution::bidisperse}},
           [](Scene& s, RadiusDistribution v) { s.system.radius_distribution = v; }),
-      real_key("system", "radius_min", 0.0, true, kInf, true,
+      // Radii are in units of the mean radius (docs/scenes.md): far from 1 the masses r^2 and
+      // inertias r^4 / 2 leave double range (1e200: dt = inf) or the fixed Verlet skin (0.3)
+      // holds thousands of pairs per disk.
+      real_key("system", "radius_min", 1e-3, false, 1e3, false,
                [](Scene& s, double v) { s.system.radius_min = v; }),
-      real_key("system", "radius_max", 0.0, true, kInf, true,
+      real_key("system", "radius_max", 1e-3, false, 1e3, false,
                [](Scene& s, double v) { s.system.radius_max = v; }),
       real_key("system", "aspect_ratio", 0.0, true, kInf, true,
                [](Scene& s, double v) { s.system.aspect_ratio = v; }),
-      real_key("system", "initial_packing_fraction", 0.0, true, kMaxRandomPlacementFraction, false,
+      real_key("system", "initial_packing_fraction", 1e-4, false, kMaxRandomPlacementFraction, false,
                [](Scene& s, double v) { s.system.initial_packing_fraction = v; }),
       int_key("system", "seed", 0, std::numeric_limits<std::int64_t>::max(),
               [](Scene& s, std::int64_t v) { s.system.seed = static_cast<std::uint64_t>(v); }),
@@ -135,14 +138,17 @@ const std::vector<Key>& keys() {
       enum_key<ContactLaw>("contact", "law",
                            {{"linear", ContactLaw::linear}, {"hertz", ContactLaw::hertz}},
                            [](Scene& s, ContactLaw v) { s.contact.law = v; }),
-      real_key("contact", "kn", 0.0, true, kInf, true, [](Scene& s, double v) { s.contact.kn = v; }),
-      real_key("contact", "kt_over_kn", 0.0, true, kInf, true,
+      // kn only sets the unit of time, sqrt(m / kn); beyond [1e-12, 1e12] squared forces and
+      // residuals at small overlaps leave the normal double range (1e308 overflowed to a
+      // "converged" state with residual inf, 1e-308 underflowed).
+      real_key("contact", "kn", 1e-12, false, 1e12, false, [](Scene& s, double v) { s.contact.kn = v; }),
+      real_key("contact", "kt_over_kn", 0.0, true, 100.0, false,
                [](Scene& s, double v) { s.contact.kt_over_kn = v; }),
       real_key("contact", "friction", 0.0, false, kInf, true,
                [](Scene& s, double v) { s.contact.friction = v; }),
-      real_key("contact", "damping_normal", 0.0, false, kInf, true,
+      real_key("contact", "damping_normal", 0.0, false, 1e12, false,
                [](Scene& s, double v) { s.contact.damping_normal = v; }),
-      real_key("contact", "damping_tangential", 0.0, false, kInf, true,
+      real_key("contact", "damping_tangential", 0.0, false, 1e12, false,
                [](Scene& s, double v) { s.contact.damping_tangential = v; }),
 
       real_key("protocol", "tol", 0.0, true, 1.0, false, [](Scene& s, double v) { s.protocol.tol = v; }),
@@ -236,10 +242,32 @@ Scene parse_scene(std::string_view text, const std::string& source) {
                          "unknown key (known in [" + tname + "]: " + known + ")");
       }
       found->read(s, node, src);
+      s.key_lines[tname + "." + name] = line_of(node);
     }
   }
   cross_check(s, root, src);
   return s;
+}
+
+long Scene::line_of(std::string_view key) const {
+  const auto it = key_lines.find(key);
+  return it == key_lines.end() ? 0 : it->second;
+}
+
+std::string Scene::value_text(std::string_view key) const {
+  const long line = line_of(key);
+  if (line <= 0) return "";
+  std::istringstream lines(text);
+  std::string l;
+  for (long k = 0; k < line && std::getline(lines, l); ++k) {
+  }
+  const std::size_t eq = l.find('=');
+  if (eq == std::string::npos) return "";
+  std::string v = l.substr(eq + 1);
+  const std::size_t hash = v.find('#');
+  if (hash != std::string::npos) v.resize(hash);
+  const std::size_t a = v.find_first_not_of(" \t"), b = v.find_last_not_of(" \t\r");
+  return a == std::string::npos ? "" : v.substr(a, b - a + 1);
 }
 
 Scene load_scene(const std::string& path) {

@@ -33,8 +33,17 @@ core::Packing random_placement(const core::Scene& scene) {
 
   // Cell grid of side >= 2 r_max: an overlap can only be with a disk in the 3x3 neighbourhood.
   const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
-  const int ncx = std::max(1, static_cast<int>(std::floor(p.box.lx / (2.0 * rmax))));
-  const int ncy = std::max(1, static_cast<int>(std::floor(p.box.ly / (2.0 * rmax))));
+  // Counts bounded in double before the cast (a box of 1e12 r would overflow an int) and to
+  // 4 cells per disk (larger cells stay correct: only the candidates checked change, not the
+  // placement).
+  const double max_cells = 4.0 * static_cast<double>(n) + 16.0;
+  const double side = std::sqrt(max_cells);
+  auto count = [&](double l) {
+    const double c = std::floor(l / (2.0 * rmax));
+    return c >= 1.0 ? static_cast<int>(std::min(c, side)) : 1;
+  };
+  const int ncx = count(p.box.lx);
+  const int ncy = count(p.box.ly);
   const bool grid = ncx >= 3 && ncy >= 3;
   std::vector<std::vector<std::int32_t>> cells(static_cast<std::size_t>(ncx * ncy));
   auto cell_of = [&](double x, double y) {

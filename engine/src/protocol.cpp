@@ -1,9 +1,17 @@
 #include "jamkit/engine/protocol.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -30,9 +38,170 @@ constexpr const char* kSlope = "slope_dxi_dphi";          // current estimate of
 constexpr const char* kCoarseStep = "coarse_phi_step";    // step in phi while unjammed
 constexpr const char* kRelaxations = "relaxations";       // relaxations of the run so far
 
+// <r^2> of the scene's radius distribution (the mean disk area is pi <r^2>).
+double mean_r2(const core::SystemParams& sp) {
+  const double a = sp.radius_min, b = sp.radius_max;
+  return sp.radius_distribution == core::RadiusDistribution::bidisperse ? 0.5 * (a * a + b * b)
+                                                                         : (a * a + a * b + b * b) / 3.0;
+}
+
+// A value as the scene writes it (else formatted).
+std::string shown(const core::Scene& scene, const char* key, double v) {
+  std::string t = scene.value_text(key);
+  return t.empty() ? core::format_value(v) : t;
+}
+
+// Scale-free checks on a user's protocol.dt: fire_dt_max dt (FIRE) or dt (damped dynamics)
+// must stay below the pair limit of the stiffest, most damped contact (Hertz: at the overlap
+// automatic_dt would use). min_mass, max_radius: of the disks present.
+void check_dt(const core::Scene& scene, double min_mass, double max_radius) {
+  const double dt = scene.protocol.dt;
+  if (!(dt > 0.0)) return;
+  const double overlap = scene.contact.law == core::ContactLaw::hertz
+                             ? 4.0 * std::max(scene.protocol.target_mean_overlap, 1e-4)
+                             : 0.0;
+  const double drag = scene.protocol.relaxer == core::Relaxer::damped ? RelaxOptions{}.drag : 0.0;
+  const ContactModes m = contact_modes(scene.contact, min_mass, max_radius, overlap, drag);
+  const double limit = m.limit();
+  const double factor = dt_factor(scene);
+  if (factor * dt < limit) return;
+  throw core::InputError(
+      scene.source, scene.line_of("protocol.dt"), "protocol.dt", shown(scene, "protocol.dt", dt),
+      fmt::format("must be below {:.4g}: velocity Verlet's stability limit for the stiffest, most damped contact is "
+                  "{:.4g} ({} sets it){} (docs/engine.md, Timestep; 0 = automatic)",
+                  limit / factor, limit, m.dominant_key(), factor > 1.0 ? ", and FIRE grows dt up to 2.5x" : ""));
+}
+
+// The scene key most likely behind a blow-up at base step dt.
+std::string likely_key(const core::Scene& scene, const Simulation& sim) {
+  if (scene.protocol.dt > 0.0) return "protocol.dt";
+  const double overlap = scene.contact.law == core::ContactLaw::hertz ? automatic_dt_overlap(scene) : 0.0;
+  const ContactModes m = contact_modes(scene.contact, sim.min_mass(), sim.max_radius(), overlap, 0.0);
+  return m.dominant_key(kNormalModeFactor, kTangentialModeFactor);
+}
+
 }  // namespace
 
+double min_box_side(double max_radius, const SimulationOptions& sim) { return 2.0 * (2.0 * max_radius + sim.skin); }
+
+double max_packing_fraction(const core::Scene& scene, double min_radius) {
+  const double t = std::min(scene.protocol.target_mean_overlap / (2.0 * min_radius), 0.5);
+  return 1.25 * (std::numbers::pi / (2.0 * std::sqrt(3.0))) / ((1.0 - t) * (1.0 - t));
+}
+
+double bytes_per_particle(const core::Scene& scene) {
+  // Verlet-list pairs per particle at phi = 1 (number density 1 / (pi <r^2>), partners within
+  // 2 r_max + skin, each pair once): 3.6 for the bundled radii.
+  const double reach = 2.0 * scene.system.radius_max + SimulationOptions{}.skin;
+  const double pairs = reach * reach / (2.0 * mean_r2(scene.system));
+  // Measured (docs/engine.md, Limits): ~600 bytes per particle plus ~90 per Verlet pair (two
+  // simulations: the current state and a trial; the stored packing and its contacts; the
+  // placement grid; transient copies at a neighbour-list rebuild).
+  return 600.0 + 90.0 * pairs;
+}
+
+double available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  for (std::string key; in >> key;) {
+    double kb = 0.0;
+    in >> kb;
+    if (key == "MemAvailable:") return kb * 1024.0;
+    std::string unit;
+    std::getline(in, unit);
+  }
+  const long pages = ::sysconf(_SC_AVPHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : -1.0;
+}
+
+void check_scene(const core::Scene& scene) {
+  const core::SystemParams& sp = scene.system;
+  const core::ProtocolParams& pr = scene.protocol;
+  const bool placed = scene.start.from.empty();
+  // Rounding floor of the relative residual (docs/engine.md, Rounding floor): the overlap
+  // xi = r_i + r_j - |d| is rounded to ~eps 2 r_max, a relative force error of ~eps 2 r_max /
+  // <xi_n> per contact, summed over a disk's contacts. Below kTolFloorFactor times that at
+  // the first stored state's overlap a relaxation cannot converge and runs to max_relax_steps.
+  constexpr double kTolFloorFactor = 8.0;
+  const double floor = kTolFloorFactor * std::numeric_limits<double>::epsilon() * 2.0 * sp.radius_max /
+                       pr.first_mean_overlap;
+  if (pr.tol < floor)
+    throw core::InputError(scene.source, scene.line_of("protocol.tol"), "protocol.tol", shown(scene, "protocol.tol", pr.tol),
+                           fmt::format("must be at least {:.2g}: the rounding floor of the residual at <xi_n> = "
+                                       "protocol.first_mean_overlap = {:.3g} (docs/engine.md, Rounding floor)",
+                                       floor, pr.first_mean_overlap));
+  if (!placed) return;  // the disks come from a file: check_start and generate check them
+  check_dt(scene, sp.radius_min * sp.radius_min, sp.radius_max);
+  // The box at phi = 1 (denser than any jammed state the protocol stores for targets <~ 0.04)
+  // must hold the nearest-image rule.
+  const double area = static_cast<double>(sp.n_particles) * std::numbers::pi * mean_r2(sp);
+  const double lx = std::sqrt(area / sp.aspect_ratio), ly = sp.aspect_ratio * lx;
+  const double need = min_box_side(sp.radius_max);
+  if (!(std::min(lx, ly) >= need)) {
+    const double n_min = std::ceil(need * need * std::max(sp.aspect_ratio, 1.0 / sp.aspect_ratio) /
+                                   (std::numbers::pi * mean_r2(sp)));
+    const bool by_aspect = sp.aspect_ratio != 1.0 && std::min(lx, ly) * std::sqrt(std::max(sp.aspect_ratio, 1.0 / sp.aspect_ratio)) >= need;
+    const char* key = by_aspect ? "system.aspect_ratio" : "system.n_particles";
+    std::string value = scene.value_text(key);
+    if (value.empty()) value = by_aspect ? core::format_value(sp.aspect_ratio) : std::to_string(sp.n_particles);
+    throw core::InputError(
+        scene.source, scene.line_of(key), key, value,
+        fmt::format("the box at packing fraction 1 would be {:.3g} x {:.3g}, narrower than {:.3g} = 2 (2 radius_max + "
+                    "skin 0.3) that the nearest-image rule needs: n_particles must be at least {:.0f} at "
+                    "aspect_ratio {} (docs/engine.md, Limits)",
+                    lx, ly, need, n_min, fmt::format("{:g}", sp.aspect_ratio)));
+  }
+  const double need_bytes = bytes_per_particle(scene) * static_cast<double>(sp.n_particles);
+  const double have = available_memory_bytes();
+  if (have > 0.0 && need_bytes > have)
+    throw core::InputError(scene.source, scene.line_of("system.n_particles"), "system.n_particles",
+                           std::to_string(sp.n_particles),
+                           fmt::format("needs about {:.3g} GB ({:.0f} bytes per particle, docs/engine.md, Limits); this "
+                                       "machine has {:.3g} GB available",
+                                       need_bytes / 1e9, bytes_per_particle(scene), have / 1e9));
+}
+
+void check_start(const core::Packing& p, const std::string& source, const SimulationOptions& sim) {
+  const std::size_t n = p.size();
+  auto bad = [&](const std::string& field, const std::string& value, const std::string& rule) {
+    throw core::InputError(source, 0, field, value, rule);
+  };
+  if (n < 2) bad("n_particles", std::to_string(n), "a packing needs at least 2 disks");
+  if (!(p.box.lx > 0.0) || !(p.box.ly > 0.0) || !std::isfinite(p.box.lx) || !std::isfinite(p.box.ly))
+    bad("box", fmt::format("{} x {}", core::format_value(p.box.lx), core::format_value(p.box.ly)),
+        "must be finite and > 0");
+  double rmax = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!(p.radius[k] > 0.0) || !std::isfinite(p.radius[k]))
+      bad(fmt::format("radius[{}]", k), core::format_value(p.radius[k]), "must be finite and > 0");
+    if (!std::isfinite(p.x[k]) || !std::isfinite(p.y[k]))
+      bad(fmt::format("position[{}]", k), fmt::format("({}, {})", core::format_value(p.x[k]), core::format_value(p.y[k])),
+          "must be finite");
+    rmax = std::max(rmax, p.radius[k]);
+  }
+  const double need = min_box_side(rmax, sim);
+  if (std::min(p.box.lx, p.box.ly) < need)
+    bad("box", fmt::format("{} x {}", core::format_value(p.box.lx), core::format_value(p.box.ly)),
+        fmt::format("narrower than {:.3g} = 2 (2 r_max + skin), which the nearest-image rule needs (r_max = {})", need,
+                    core::format_value(rmax)));
+  // Two disks at one point have no contact normal (the force loop treats them as apart): they
+  // would never separate.
+  std::vector<std::pair<double, double>> at(n);
+  std::vector<std::size_t> order(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    at[k] = {core::Box::wrap(p.x[k], p.box.lx), core::Box::wrap(p.y[k], p.box.ly)};
+    order[k] = k;
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return at[a] < at[b]; });
+  for (std::size_t q = 1; q < n; ++q)
+    if (at[order[q]] == at[order[q - 1]])
+      bad(fmt::format("position[{}]", std::max(order[q], order[q - 1])),
+          fmt::format("({}, {})", core::format_value(at[order[q]].first), core::format_value(at[order[q]].second)),
+          fmt::format("the same point as disk {}: two disks at one point never separate",
+                      std::min(order[q], order[q - 1])));
+}
+
 GenerateStart GenerateStart::from_scene(const core::Scene& scene) {
+  check_scene(scene);  // before placement: the memory estimate, the box, dt and tol
   GenerateStart s;
   const std::string& from = scene.start.from;
   if (from.empty()) {
@@ -48,6 +217,7 @@ GenerateStart GenerateStart::from_scene(const core::Scene& scene) {
   s.packing.friction = scene.contact.friction;
   if (scene.contact.friction == 0.0)  // a frictionless run carries no tangential history
     for (auto& c : s.packing.contacts) c.ft = 0.0, c.spring = 0.0;
+  if (!from.empty()) check_start(s.packing, from);
   return s;
 }
 
@@ -82,7 +252,21 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
   const double window = std::pow(10.0, 0.25 / spd);
   const std::int64_t last_k = expected_states(scene) - 1;
 
+  check_scene(scene);
+  check_start(start.packing,
+              start.resumed ? writer.path() : (scene.start.from.empty() ? scene.source : scene.start.from),
+              options.simulation);
   Simulation current(start.packing, scene.contact, options.simulation);
+  check_dt(scene, current.min_mass(), current.max_radius());
+  const double phi_cap = max_packing_fraction(scene, std::sqrt(current.min_mass()));
+  const double box_min = min_box_side(current.max_radius(), options.simulation);
+  int stuck = 0;                     // relaxations in a row that hit max_relax_steps
+  std::int64_t since_stored = 0;     // relaxations since the last stored state
+  // A failure ends the run (exit 3); the stored states stay as they are.
+  auto fail = [&](const char* termination, const std::string& why) {
+    rep.termination = termination;
+    rep.failure = fmt::format("{}; the {} stored states are intact", why, writer.n_states());
+  };
   RelaxOptions ro;
   ro.method = pr.relaxer;
   ro.tol = pr.tol;
@@ -117,10 +301,21 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
         throw core::InputError(writer.path(), 0, key, "", "missing: the run was not written by jamkit generate");
       return it->second;
     };
-    k_next = static_cast<std::int64_t>(get(kGridIndex)) + 1;
-    slope = get(kSlope);
-    coarse = get(kCoarseStep);
-    relaxations_total = static_cast<std::int64_t>(get(kRelaxations));
+    // The protocol's own state must be what generate writes: a NaN or fractional grid index
+    // cast to an integer is undefined (a run resumed from one stored 380 states of 25).
+    auto bad = [&](const char* key, double v, const char* rule) {
+      throw core::InputError(writer.path(), 0, key, core::format_value(v), rule);
+    };
+    const double gi = get(kGridIndex), sl = get(kSlope), co = get(kCoarseStep), rx = get(kRelaxations);
+    if (!(gi >= 0.0 && gi <= static_cast<double>(last_k) + 1.0 && gi == std::floor(gi)))
+      bad(kGridIndex, gi, fmt::format("must be an integer in [0, {}] for this scene", last_k).c_str());
+    if (std::isinf(sl)) bad(kSlope, sl, "must be finite (or NaN: unknown)");
+    if (!(co > 0.0 && co <= 1.0)) bad(kCoarseStep, co, "must be in (0, 1]");
+    if (!(rx >= 0.0 && rx < 9e15 && rx == std::floor(rx))) bad(kRelaxations, rx, "must be an integer >= 0");
+    k_next = static_cast<std::int64_t>(gi) + 1;
+    slope = sl;
+    coarse = co;
+    relaxations_total = static_cast<std::int64_t>(rx);
     total_steps = in.total_steps;
     wall_before = in.total_wall_s;
     jammed = true;
@@ -143,6 +338,10 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     rep.relax_s += r.wall_s;
     if (r.termination == "interrupted") {
       rep.termination = "interrupted";
+    } else if (r.termination == "blown_up") {
+      fail("blown_up", fmt::format("the relaxation of the start blew up after {} MD steps (non-finite or runaway "
+                                   "forces or kinetic energy) at dt = {:.4g}: check {}",
+                                   r.steps, ro.dt, likely_key(scene, current)));
     } else if (r.termination != "unjammed") {
       jammed = true;
       xi_c = r.mean_overlap;
@@ -166,8 +365,35 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
       const double c = slope > 0.0 ? slope : 0.5;  // <xi_n> ~ 0.5 (phi - phi_J) for disks near r = 1
       dphi = std::max((target - xi_c) / c, 1e-14 * phi_c);
     }
-    Simulation trial = current;
     const double phi_t = phi_c + dphi;
+    // Guards (docs/engine.md, Limits): every way this loop could run away ends it.
+    if (!(phi_t <= phi_cap)) {
+      fail("phi_cap", fmt::format("the next compression step would reach packing fraction {:.4g}, above {:.4g} where no "
+                                  "state with <xi_n> <= protocol.target_mean_overlap = {:.3g} can be: the packing "
+                                  "does not jam (check contact.kn, protocol.dt and the start)",
+                                  phi_t, phi_cap, pr.target_mean_overlap));
+      break;
+    }
+    const double shrink = std::sqrt(phi_c / phi_t);
+    if (std::min(current.box().lx, current.box().ly) * shrink < box_min) {
+      fail("box_too_small", fmt::format("the next compression step (packing fraction {:.4g}) would make the box "
+                                        "{:.4g} x {:.4g}, narrower than {:.4g} = 2 (2 r_max + skin) that the "
+                                        "nearest-image rule needs: use more particles (system.n_particles) or an "
+                                        "aspect ratio nearer 1",
+                                        phi_t, current.box().lx * shrink, current.box().ly * shrink, box_min));
+      break;
+    }
+    if (stuck >= kMaxStuckRelaxations || since_stored >= kMaxRelaxationsPerState) {
+      fail("no_progress",
+           stuck >= kMaxStuckRelaxations
+               ? fmt::format("{} relaxations in a row hit protocol.max_relax_steps = {} without reaching "
+                             "protocol.tol = {:.3g}: raise max_relax_steps or tol, or lower {} (dt = {:.4g})",
+                             stuck, pr.max_relax_steps, pr.tol, likely_key(scene, current), ro.dt)
+               : fmt::format("{} relaxations without a stored state (packing fraction {:.6g}, <xi_n> {:.3e})",
+                             since_stored, phi_c, xi_c));
+      break;
+    }
+    Simulation trial = current;
     trial.compress_to(phi_t);
     const bool tiny_step = dphi <= 1e-12 * phi_c;
     // A trial clearly past the target window (1.5x its upper edge, judged at a coarse residual)
@@ -182,11 +408,20 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     RelaxReport r = relax(trial, rt);
     ++rep.relaxations;
     ++relaxations_total;
+    ++since_stored;
+    stuck = r.termination == "max_steps" ? stuck + 1 : 0;
     rep.md_steps += r.steps;
     total_steps += r.steps;
     rep.relax_s += r.wall_s;
     if (r.termination == "interrupted") {
       rep.termination = "interrupted";
+      break;
+    }
+    // Never store, accept or step from a garbage state.
+    if (r.termination == "blown_up" || !std::isfinite(r.mean_overlap) || !std::isfinite(r.mean_fn)) {
+      fail("blown_up", fmt::format("the relaxation at packing fraction {:.6g} blew up after {} MD steps (non-finite or "
+                                   "runaway forces or kinetic energy) at dt = {:.4g}: check {}",
+                                   phi_t, r.steps, ro.dt, likely_key(scene, trial)));
       break;
     }
     auto log = [&](const char* what) {
@@ -224,6 +459,13 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     }
     const double new_slope = jammed ? (xi - xi_c) / dphi : xi / dphi;
     if (new_slope > 0.0) slope = new_slope;
+    if ((xi >= target / window || tiny_step || accept_first) && !std::isfinite(r.max_force_residual)) {
+      // A state to store must have a residual: never a "converged" state with residual inf/NaN.
+      fail("blown_up", fmt::format("the relaxed state at packing fraction {:.6g} has no finite residual (<fn> = {:.3g}, "
+                                   "{} contacts): check {}",
+                                   phi_t, r.mean_fn, r.n_contacts, likely_key(scene, trial)));
+      break;
+    }
     if (xi >= target / window || tiny_step || accept_first) {
       log("stored");
       core::Packing p = trial.to_packing();
@@ -247,6 +489,7 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
       info.extra["dt"] = ro.dt;
       writer.append_state(p, info);
       ++rep.states_stored;
+      since_stored = 0;
       if (r.termination == "max_steps") ++rep.max_steps_states;
       double res = r.max_force_residual;
       if (std::isfinite(r.max_torque_residual)) res = std::max(res, r.max_torque_residual);

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "jamkit/core/error.hpp"
@@ -13,6 +14,7 @@ namespace jamkit::engine {
 namespace {
 
 constexpr std::size_t kBlock = 1024;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Below this many particles (pairs) a loop runs serially: a parallel region costs more.
 constexpr std::size_t kParallelMin = 4096;  // fixed reduction blocks: thread-count independent sums
 
@@ -178,6 +180,16 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
   sim.compute_forces(0.0);
   Sums q = residual_sums(sim);
   std::int64_t step = 0;
+  // Blow-up detection, every step at the cost of two comparisons on sums the step computes
+  // anyway (docs/engine.md, Blow-up detection): a non-finite force or kinetic-energy sum, or a
+  // kinetic energy above kRunaway times an upper bound of the start's energy (elastic normal
+  // and tangential energy <= 1/2 xi_max sum fn (1 + mu^2 kn / kt), plus the kinetic energy).
+  // Relaxation only dissipates (FIRE's mixing keeps |v|), so this never fires on a stable run.
+  const core::ContactParams& cp = sim.contact();
+  const double mu_term = sim.frictional() ? cp.friction * cp.friction / cp.kt_over_kn : 0.0;
+  const double e0 = 0.5 * (sim.sums().max_overlap * sim.sums().sum_fn * (1.0 + mu_term) + q.kinetic);
+  const double kinetic_max = 2.0 * kRunaway * e0;  // q.kinetic is twice the kinetic energy
+  auto blown_up = [&] { return !(q.kinetic <= kinetic_max) || !(q.max_f2 < kInfinity) || !(q.max_t2 < kInfinity); };
   auto finish = [&](const char* why) {
     const ContactSums& c = sim.sums();
     rep.termination = why;
@@ -197,6 +209,7 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
   for (;;) {
     const ContactSums& c = sim.sums();
     const double fn = c.mean_fn();
+    if (blown_up() || !std::isfinite(c.sum_fn) || !std::isfinite(c.sum_overlap)) return finish("blown_up");
     const bool few_contacts = 2.0 * static_cast<double>(c.n_contacts) <
                               o.unjammed_coordination * static_cast<double>(sim.size());
     if (c.n_contacts == 0 || c.max_overlap <= o.unjammed_overlap ||
@@ -205,7 +218,10 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
       if (c.n_contacts > 0 || q.kinetic <= 1e-30 * static_cast<double>(sim.size())) return finish("unjammed");
     } else if (fn > 0.0) {
       const double lim = o.tol * fn;
-      if (q.max_f2 <= lim * lim && q.max_t2 <= lim * lim) return finish("converged");
+      // A squared limit below the smallest normal double cannot be resolved (kn or tol far
+      // out of scale): never "converged" on an underflow, the relaxation runs to max_steps.
+      const bool resolvable = lim * lim >= std::numeric_limits<double>::min();
+      if (resolvable && q.max_f2 <= lim * lim && q.max_t2 <= lim * lim) return finish("converged");
       const double coarse = o.overshoot_tol * fn;
       if (c.mean_overlap() > o.overshoot_overlap && q.max_f2 <= coarse * coarse && q.max_t2 <= coarse * coarse)
         return finish("overshoot");
@@ -259,6 +275,47 @@ void RelaxOptions::validate() const {
   if (!(overshoot_tol > 0.0)) bad("overshoot_tol", overshoot_tol, "must be > 0");
 }
 
+double verlet_limit(double omega2, double gamma) {
+  // omega^2 dt^2 + 2 gamma dt = 4, the positive root written without cancellation.
+  return 4.0 / (gamma + std::sqrt(gamma * gamma + 4.0 * omega2));
+}
+
+ContactModes contact_modes(const core::ContactParams& c, double min_mass, double max_radius, double overlap,
+                           double drag) {
+  const double m_eff = 0.5 * min_mass;
+  const bool hertz = c.law == core::ContactLaw::hertz;
+  const double s = hertz ? std::sqrt(0.5 * max_radius * overlap) : 1.0;
+  ContactModes m;
+  m.omega2_n = (hertz ? 1.5 : 1.0) * c.kn * s / m_eff;
+  m.gamma_n = c.damping_normal * s + drag;
+  if (c.friction > 0.0) {
+    m.omega2_t = 3.0 * c.kt_over_kn * c.kn * s / m_eff;
+    m.gamma_t = 3.0 * c.damping_tangential * s + drag;
+  }
+  return m;
+}
+
+double ContactModes::limit(double scale_n, double scale_t) const {
+  double l = verlet_limit(scale_n * omega2_n, scale_n * gamma_n);
+  if (omega2_t > 0.0) l = std::min(l, verlet_limit(scale_t * omega2_t, scale_t * gamma_t));
+  return l;
+}
+
+const char* ContactModes::dominant_key(double scale_n, double scale_t) const {
+  const double ln = verlet_limit(scale_n * omega2_n, scale_n * gamma_n);
+  const bool tangential = omega2_t > 0.0 && verlet_limit(scale_t * omega2_t, scale_t * gamma_t) < ln;
+  const double w2 = tangential ? scale_t * omega2_t : scale_n * omega2_n;
+  const double g = tangential ? scale_t * gamma_t : scale_n * gamma_n;
+  const double dt = verlet_limit(w2, g);
+  const bool damping = 2.0 * g * dt > w2 * dt * dt;
+  if (tangential) return damping ? "contact.damping_tangential" : "contact.kt_over_kn";
+  return damping ? "contact.damping_normal" : "contact.kn";
+}
+
+double dt_factor(const core::Scene& scene) {
+  return scene.protocol.relaxer == core::Relaxer::fire ? RelaxOptions{}.fire_dt_max : 1.0;
+}
+
 double automatic_dt(const core::Scene& scene, double min_mass, double max_radius) {
   if (scene.protocol.dt > 0.0) return scene.protocol.dt;
   const core::ContactParams& c = scene.contact;
@@ -267,7 +324,15 @@ double automatic_dt(const core::Scene& scene, double min_mass, double max_radius
   // max(kn, kt) FIRE's grown step left Verlet's stability range at kt/kn = 1.)
   double k = c.kn * std::max(1.0, 2.0 * c.kt_over_kn);
   if (c.law == core::ContactLaw::hertz) k *= 1.5 * std::sqrt(0.5 * max_radius * automatic_dt_overlap(scene));
-  return 0.2 / std::sqrt(k / min_mass);
+  const double dt_stiffness = 0.2 / std::sqrt(k / min_mass);
+  // Damping: FIRE's largest step (dt_factor dt) within velocity Verlet's bound for the fastest
+  // modes of a packing (kNormalModeFactor, kTangentialModeFactor times the stiffest, most
+  // damped pair). For the bundled scenes (damping_normal 0.5) dt_stiffness is the smaller.
+  const double drag = scene.protocol.relaxer == core::Relaxer::damped ? RelaxOptions{}.drag : 0.0;
+  const double overlap = c.law == core::ContactLaw::hertz ? automatic_dt_overlap(scene) : 0.0;
+  const ContactModes modes = contact_modes(c, min_mass, max_radius, overlap, drag);
+  const double dt_damping = modes.limit(kNormalModeFactor, kTangentialModeFactor) / dt_factor(scene);
+  return std::min(dt_stiffness, dt_damping);
 }
 
 double automatic_dt_overlap(const core::Scene& scene) {

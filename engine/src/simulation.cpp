@@ -25,6 +25,24 @@ double combine_lanes(const double* acc) {
   return ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
 }
 
+// Cells per particle above which cells are made larger (build_pairs).
+constexpr double kMaxCellsPerParticle = 64.0;
+
+// floor(cells) as an int in [0, 2^20 + n], 0 for NaN or negative: the number of cells of side
+// >= the cutoff along a box side of `cells` cutoffs.
+int cell_count(double cells, std::size_t n) {
+  const double cap = 1048576.0 + static_cast<double>(n);
+  if (!(cells >= 0.0)) return 0;
+  return static_cast<int>(std::floor(std::min(cells, cap)));
+}
+
+// The cell of a coordinate given in cell widths, clamped into [0, nc - 1]; NaN -> 0.
+int cell_index(double c, int nc) {
+  if (!(c >= 0.0)) return 0;
+  if (!(c < static_cast<double>(nc))) return nc - 1;
+  return static_cast<int>(c);
+}
+
 std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
   const auto lo = static_cast<std::uint64_t>(std::min(a, b));
   const auto hi = static_cast<std::uint64_t>(std::max(a, b));
@@ -335,8 +353,21 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
   }
   const double rmax = max_radius();
   const double cutoff_cell = 2.0 * rmax + opt_.skin;
-  const int ncx = static_cast<int>(std::floor(box_.lx / cutoff_cell));
-  const int ncy = static_cast<int>(std::floor(box_.ly / cutoff_cell));
+  // Cell counts computed in double and bounded before any conversion to int: a NaN or huge box
+  // (a blown-up run) must never give an undefined cast or a cell array that does not fit.
+  // At most kMaxCellsPerParticle cells per particle (a packing has about one; a dilute start
+  // at phi0 = 0.01 about 40): larger cells beyond that, so a box far larger than its particles
+  // costs no memory. The bound does not bind for packings near jamming (same cells, same bits).
+  int ncx = cell_count(box_.lx / cutoff_cell, n);
+  int ncy = cell_count(box_.ly / cutoff_cell, n);
+  const double max_cells = std::min(kMaxCellsPerParticle * static_cast<double>(n) + 64.0, 268435456.0);  // int32 cell ids
+  if (static_cast<double>(ncx) * static_cast<double>(ncy) > max_cells) {
+    const double f = std::sqrt(max_cells / (static_cast<double>(ncx) * static_cast<double>(ncy)));
+    ncx = std::max(3, static_cast<int>(static_cast<double>(ncx) * f));
+    ncy = std::max(3, static_cast<int>(static_cast<double>(ncy) * f));
+    if (static_cast<double>(ncx) * ncy > max_cells) ncx = std::max(3, static_cast<int>(max_cells / ncy));
+    if (static_cast<double>(ncx) * ncy > max_cells) ncy = std::max(3, static_cast<int>(max_cells / ncx));
+  }
   const bool cells = ncx >= 3 && ncy >= 3;
 
   // old_of[k]: the internal index particle k had before this build (for the histories).
@@ -351,8 +382,9 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
     const std::size_t nc = static_cast<std::size_t>(ncx) * static_cast<std::size_t>(ncy);
     cell_start.assign(nc + 1, 0);
     for (std::size_t k = 0; k < n; ++k) {
-      const int cx = std::min(static_cast<int>(x0_[k] / wx), ncx - 1);
-      const int cy = std::min(static_cast<int>(y0_[k] / wy), ncy - 1);
+      // cell_index clamps (a NaN coordinate goes to cell 0): never an index out of bounds.
+      const int cx = cell_index(x0_[k] / wx, ncx);
+      const int cy = cell_index(y0_[k] / wy, ncy);
       cell_of[k] = cy * ncx + cx;
       ++cell_start[static_cast<std::size_t>(cell_of[k]) + 1];
     }

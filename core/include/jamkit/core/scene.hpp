@@ -12,6 +12,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <string>
 #include <string_view>
 
@@ -70,6 +72,12 @@ struct Scene {
   StartParams start;
 
   bool frictional() const { return contact.friction > 0.0; }
+  // Line of a key ("protocol.dt") in `text`, 0 when the scene does not set it: for checks made
+  // after parsing (engine::check_scene) to name the line as parse errors do.
+  long line_of(std::string_view key) const;
+  // The value of a key as written on its line ("" when the scene does not set it).
+  std::string value_text(std::string_view key) const;
+  std::map<std::string, long, std::less<>> key_lines;
 };
 
 // Reads and validates a scene file. Throws InputError (file, line, key, value).

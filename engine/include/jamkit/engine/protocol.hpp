@@ -48,7 +48,14 @@ struct GenerateOptions {
 };
 
 struct GenerateReport {
-  std::string termination;          // "target_reached", "interrupted", "max_states"
+  // "target_reached", "interrupted", "max_states", or a failure (exit 3, `failure` says why):
+  // "blown_up" (a relaxation's forces or kinetic energy went non-finite or ran away),
+  // "phi_cap" (the packing fraction passed max_packing_fraction), "box_too_small" (a
+  // compression would make the box narrower than the nearest-image rule allows),
+  // "no_progress" (kMaxStuckRelaxations relaxations in a row hit max_relax_steps, or
+  // kMaxRelaxationsPerState relaxations without a stored state)
+  std::string termination;
+  std::string failure;              // one line for the user on a failure: what, where, the likely key
   std::int64_t states_stored = -1;  // by this invocation
   std::int64_t states_total = -1;   // in the run file
   std::int64_t relaxations = -1;    // including rejected trial steps
@@ -68,5 +75,33 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
 
 // Expected number of stored states: the grid values from first to the first beyond target.
 std::int64_t expected_states(const core::Scene& scene);
+
+// What a scene needs checked beyond its key ranges before any work (docs/engine.md, Limits):
+// protocol.dt below velocity Verlet's limit for the stiffest, most damped contact (over
+// FIRE's growth), protocol.tol above the rounding floor, the box at phi = 1 wide enough for
+// the nearest-image rule, and (random placement) the memory estimate against the memory the
+// machine has available. Throws InputError naming the key, its value and the limit.
+// GenerateStart::from_scene and generate call it.
+void check_scene(const core::Scene& scene);
+// A start configuration: at least 2 disks, finite positions and box, radii > 0, no two disks at
+// one point, a box at least min_box_side wide. Throws InputError naming `source`.
+void check_start(const core::Packing& p, const std::string& source, const SimulationOptions& sim = {});
+
+// Narrowest box side the engine accepts: twice the largest contact distance plus the Verlet
+// skin, so that each pair has one nearest image (docs/engine.md, Neighbour lists).
+double min_box_side(double max_radius, const SimulationOptions& sim = {});
+// The packing fraction above which the protocol stops ("phi_cap"): 1.25 times that of a
+// hexagonal packing of the smallest disks at a centre distance 2 r_min - target overlap; no
+// state with <xi_n> <= target can be that dense.
+double max_packing_fraction(const core::Scene& scene, double min_radius);
+// Memory estimate of a run of the scene (two simulations, the stored packing, the placement),
+// bytes per particle (docs/engine.md, Limits); and the memory the machine has available
+// (/proc/meminfo MemAvailable, else sysconf), -1 if unknown.
+double bytes_per_particle(const core::Scene& scene);
+double available_memory_bytes();
+
+// No-progress guard of the compression loop (GenerateReport::termination "no_progress").
+inline constexpr int kMaxStuckRelaxations = 3;
+inline constexpr int kMaxRelaxationsPerState = 2000;
 
 }  // namespace jamkit::engine

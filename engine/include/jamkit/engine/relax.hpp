@@ -55,7 +55,10 @@ struct RelaxOptions {
 };
 
 struct RelaxReport {
-  std::string termination;             // "converged", "unjammed", "overshoot", "max_steps", "interrupted"
+  // "converged", "unjammed", "overshoot", "max_steps", "interrupted", or "blown_up": a force or
+  // kinetic-energy sum went non-finite or the kinetic energy exceeded kRunaway times the start's
+  // energy (the state is then garbage: never store it)
+  std::string termination;
   std::int64_t steps = -1;             // MD steps taken
   std::int64_t rebuilds = -1;          // neighbour-list rebuilds during the relaxation
   double max_dt = core::kNaN;          // the largest step taken (FIRE grows it; stiffness_overlap)
@@ -68,10 +71,54 @@ struct RelaxReport {
   double wall_s = core::kNaN;
 };
 
+// Blow-up: a relaxation ends with "blown_up" when its kinetic energy exceeds this multiple of
+// an upper bound of its starting energy (relaxation only dissipates; docs/engine.md).
+inline constexpr double kRunaway = 1e6;
+
+// Velocity Verlet's stability limit for the damped oscillator x'' + gamma x' + omega^2 x = 0
+// with the damping force evaluated at the half-step velocity (as the engine's force loop sees
+// it): the step is stable iff omega^2 dt^2 + 2 gamma dt < 4, i.e.
+// dt < 4 / (gamma + sqrt(gamma^2 + 4 omega^2)) (docs/engine.md, Timestep).
+double verlet_limit(double omega2, double gamma);
+
+// The stiffest and most damped contact a scene can have, as two modes of one pair of the
+// lightest disks (m_eff = m_min / 2) with the largest R_eff (r_max / 2):
+//   normal:      omega^2 = k_n / m_eff,          gamma = gamma_n s  (+ drag)
+//   tangential:  omega^2 = 3 kt s / m_eff,       gamma = 3 gamma_t s (+ drag)
+// (slip couples translation and rotation: 1/m_i + 1/m_j + r_i^2/I_i + r_j^2/I_j = 3 / m_eff),
+// k_n = kn (linear) or (3/2) kn s, s = sqrt(R_eff xi) at the overlap xi (Hertz; s = 1 linear).
+struct ContactModes {
+  double omega2_n = 0.0, gamma_n = 0.0;
+  double omega2_t = 0.0, gamma_t = 0.0;  // 0 when frictionless
+  // The pair's limit: min of verlet_limit over its modes; with scales, the modes of a packing
+  // whose fastest normal (tangential) mode is scale_n (scale_t) times the pair's, in omega^2
+  // and in gamma alike.
+  double limit(double scale_n = 1.0, double scale_t = 1.0) const;
+  // The scene key behind the mode that sets limit(): "contact.kn", "contact.kt_over_kn",
+  // "contact.damping_normal" or "contact.damping_tangential" (damping when its term 2 gamma dt
+  // exceeds omega^2 dt^2 at the limit).
+  const char* dominant_key(double scale_n = 1.0, double scale_t = 1.0) const;
+};
+ContactModes contact_modes(const core::ContactParams& c, double min_mass, double max_radius, double overlap,
+                           double drag);
+// Packing factors of the automatic timestep: the fastest normal and tangential modes of a
+// packing relative to one pair's, in omega^2 and gamma (docs/engine.md, Timestep: measured on
+// jammed packings for the normal modes; the tangential one is the mode in which every disk
+// turns the same way, 4 z kt / m against the pair's 6 kt / m, z = 4).
+inline constexpr double kNormalModeFactor = 4.0;
+inline constexpr double kTangentialModeFactor = 8.0 / 3.0;
+
 // Timestep from the stiffest contact and the lightest disk: dt = 0.2 / omega_0 with
 // omega_0 = sqrt(k_max / m_min); k_max = max(kn, 2 kt) (linear; 2 kt: rotation) or that times (3/2) sqrt(R_max xi_ref) (Hertz,
-// the tangent stiffness at xi_ref = 4 x the target mean overlap). A scene's protocol.dt wins.
+// the tangent stiffness at xi_ref = 4 x the target mean overlap), and at most
+// ContactModes::limit(kNormalModeFactor, kTangentialModeFactor) / fire_dt_max, so that FIRE's largest step stays
+// within velocity Verlet's bound for damping too (binds only for damping well above the
+// bundled scenes': damping_normal >~ 1). A scene's protocol.dt wins.
 double automatic_dt(const core::Scene& scene, double min_mass, double max_radius);
+// The largest step the relaxer takes for a base step dt is dt_factor(scene) dt (FIRE:
+// fire_dt_max; damped dynamics: 1); a scene's protocol.dt is refused when dt_factor dt reaches
+// the pair limit (check_scene).
+double dt_factor(const core::Scene& scene);
 // The overlap automatic_dt's Hertz stiffness is taken at (4 x the target mean overlap, at least
 // 4e-4); 0 for a linear law or a scene that sets protocol.dt (RelaxOptions::stiffness_overlap).
 double automatic_dt_overlap(const core::Scene& scene);
