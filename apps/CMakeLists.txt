@@ -6,6 +6,7 @@ include(GNUInstallDirs)
 add_library(jamkit_cli_support
   analysis_output.cpp
   fit_json.cpp
+  output_path.cpp
   packing_input.cpp
 )
 add_library(jamkit::cli_support ALIAS jamkit_cli_support)
@@ -22,6 +23,7 @@ add_executable(jamkit
   cmd_report.cpp
   cmd_rigidity.cpp
   cmd_indeterminacy.cpp
+  resume_check.cpp
 )
 target_link_libraries(jamkit PRIVATE jamkit::cli_support jamkit::core jamkit::engine
   jamkit::network jamkit::solvers CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX jamkit_warnings)

@@ -1,4 +1,5 @@
 #include "analysis_output.hpp"
+#include "output_path.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -347,10 +348,7 @@ ordered_json run_json(const std::string& source, const std::vector<ordered_json>
 }
 
 void write_text_file(const std::string& path, const std::string& text, const char* flag) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw core::InputError(path, 0, flag, path, "cannot open for writing");
-  out << text;
-  if (!out.flush()) throw core::InputError(path, 0, flag, path, "write failed");
+  write_output_file(path, text, flag);  // temporary + rename, regular files only
 }
 
 }  // namespace jamkit::apps

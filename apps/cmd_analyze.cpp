@@ -14,6 +14,7 @@
 
 #include "analysis_output.hpp"
 #include "commands.hpp"
+#include "output_path.hpp"
 #include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/run_store.hpp"
@@ -50,7 +51,23 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
   a.in.validate({{"--all", a.all}});
   if (a.all && a.in.state >= 0) throw core::InputError("", 0, "--state", std::to_string(a.in.state), "not with --all");
   a.opt.validate();
-  if (!a.hist.empty() && !a.no_hist) check_hist_target(a.hist);
+  // Outputs never replace an input; the histograms go only where --hist says (the run file
+  // itself when it is named: then under its writer lock, its states untouched).
+  const bool write_hist = !a.hist.empty() && !a.no_hist;
+  const std::vector<NamedInput> inputs = {{a.in.run, "the run file"},
+                                          {a.in.lammps_atoms, "--lammps-atoms"},
+                                          {a.in.lammps_contacts, "--lammps-contacts"}};
+  check_output(a.json, "--json", inputs);
+  check_output(a.csv, "--csv", inputs);
+  if (write_hist) {
+    check_output(a.hist, "--hist",
+                 same_file(a.hist, a.in.run) ? std::vector<NamedInput>{inputs[1], inputs[2]} : inputs,
+                 Existing::update);
+    check_hist_target(a.hist);
+  }
+  for (auto [x, y] : {std::pair{&a.json, &a.csv}, std::pair{&a.json, &a.hist}, std::pair{&a.csv, &a.hist}})
+    if (!x->empty() && (*x == *y || same_file(*x, *y)))
+      throw core::InputError(*x, 0, "--json/--csv/--hist", *x, "two outputs name the same file");
   const bool quiet = g.quiet, verbose = g.verbose;
 
   std::vector<nlohmann::ordered_json> objects;
@@ -77,7 +94,7 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
     if (!imp.tangential && r.frictional && !quiet)
       fmt::print("  note: the contact layout has no ftx, fty: tangential forces taken as 0\n");
     objects.push_back(std::move(j));
-    if (!a.hist.empty() && !a.no_hist) groups = histogram_groups(r, histogram_base(-1));
+    if (write_hist) groups = histogram_groups(r, histogram_base(-1));
   } else {
     core::RunReader reader(a.in.run);
     source = a.in.run;
@@ -90,7 +107,7 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
       states.push_back(k);  // read_state names the valid range when k is out of it
     }
     const network::RigidityOptions rigidity;
-    auto res = analyze_run(reader, states, a.opt, a.in.mu, !a.no_hist, g.verbosity(),
+    auto res = analyze_run(reader, states, a.opt, a.in.mu, write_hist, g.verbosity(),
                            [&](std::size_t k, const network::AnalysisReport& r) {
                              if (!quiet && !a.all)
                                fmt::print("{}", summary_text(r, fmt::format("{} state {}", a.in.run, k), verbose));
@@ -108,15 +125,14 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
   }
   if (!a.csv.empty()) write_text_file(a.csv, csv_table(objects), "--csv");
   if (!groups.empty()) {
-    const std::string target = a.hist.empty() ? a.in.run : a.hist;
+    const std::string& target = a.hist;
     try {
       core::write_named_arrays(target, groups);
-    } catch (const std::runtime_error& e) {
-      if (dynamic_cast<const core::InputError*>(&e) != nullptr) throw;
-      // A read-only run file or folder: the JSON and CSV are written; say how to go on.
+    } catch (const core::InputError& e) {
+      // A full disk, a read-only folder, a run file another writer holds: the JSON and CSV
+      // are written; say how to go on.
       throw core::InputError(target, 0, "--hist", target,
-                             fmt::format("cannot write the histograms ({}): give --hist FILE "
-                                         "elsewhere or --no-hist", e.what()));
+                             fmt::format("cannot write the histograms ({}): give --hist FILE elsewhere", e.what()));
     }
     if (verbose) fmt::print("histograms written to {}:/analysis\n", target);
   }
@@ -132,8 +148,9 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
   cmd->add_flag("--all", a->all, "Analyse every state of the run: one table against <xi_n>");
   cmd->add_option("--json", a->json, "Write the results as JSON");
   cmd->add_option("--csv", a->csv, "Write the results as CSV (one row per state)");
-  cmd->add_option("--hist", a->hist, "HDF5 file for the histograms (default for a run file: the run file)");
-  cmd->add_flag("--no-hist", a->no_hist, "Do not write histograms");
+  cmd->add_option("--hist", a->hist,
+                  "HDF5 file for the histograms (default: none; naming the run file itself writes them into it)");
+  cmd->add_flag("--no-hist", a->no_hist, "Do not write histograms (the default; overrides --hist)");
   cmd->add_flag("--rigidity", a->rigidity,
                 "Also the equilibrium matrix per state: rank, degree of force indeterminacy, floppy modes (SPQR)");
   cmd->add_option("--mobilized-threshold", a->opt.mobilized_threshold, "eta above this is fully mobilized")

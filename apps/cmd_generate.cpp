@@ -11,6 +11,8 @@
 #include <omp.h>
 
 #include "commands.hpp"
+#include "output_path.hpp"
+#include "resume_check.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/core/scene.hpp"
@@ -35,22 +37,25 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
   struct Opts {
     std::string scene, output, resume;
     int threads = 0;
+    bool force = false;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("scene", o->scene, "Scene file (TOML)")->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", o->output, "Run file to write (HDF5)");
-  cmd->add_option("--resume", o->resume, "Continue an interrupted run from its last stored state")
+  cmd->add_option("--resume", o->resume,
+                  "Continue an interrupted run from its last stored state (with a scene file: verify it is the run's)")
       ->check(CLI::ExistingFile);
+  cmd->add_flag("--force", o->force, "Replace an existing run file at -o (never an input, never a non-regular file)");
   cmd->add_option("--threads", o->threads, "OpenMP threads (0 = OMP_NUM_THREADS or all cores)")
       ->check(CLI::NonNegativeNumber);
   return [o, &g] {
     const bool resume = !o->resume.empty();
-    if (resume == !o->scene.empty())
-      throw core::InputError("", 0, "scene / --resume", resume ? o->scene : "",
-                             "give either a scene file (with -o) or --resume RUN.h5");
+    if (!resume && o->scene.empty())
+      throw core::InputError("", 0, "scene / --resume", "", "give a scene file (with -o) or --resume RUN.h5");
     if (!resume && o->output.empty()) throw core::InputError("", 0, "--output", "", "required with a scene file");
     if (resume && !o->output.empty())
       throw core::InputError("", 0, "--output", o->output, "not allowed with --resume (the run file is appended to)");
+    if (resume && o->force) throw core::InputError("", 0, "--force", "", "not with --resume (nothing is replaced)");
     if (o->threads > 0) omp_set_num_threads(o->threads);
 
     core::Scene scene;
@@ -58,21 +63,23 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     std::optional<core::RunWriter> writer;
     std::string path;
     if (resume) {
-      path = o->resume;
-      core::RunReader reader(path);
-      scene = core::parse_scene(reader.scene_text(), path + ":/scene");
-      if (reader.n_states() == 0) {
-        // Interrupted before the first state: start again from the scene.
-        start = engine::GenerateStart::from_scene(scene);
-      } else {
-        start = engine::GenerateStart::resume(reader.read_state(reader.n_states() - 1));
-      }
-      writer.emplace(core::RunWriter::open_existing(path));
+      // The lock first, so that no other writer appends between the checks and the run.
+      writer.emplace(core::RunWriter::open_existing(o->resume));
+      path = writer->path();
+      std::optional<core::Scene> given;
+      if (!o->scene.empty()) given = core::load_scene(o->scene);
+      ResumePlan plan = verify_resume(core::RunReader(path), given ? &*given : nullptr);
+      scene = std::move(plan.scene);
+      // No state yet (interrupted before the first one): start again from the scene.
+      start = plan.last ? engine::GenerateStart::resume(*plan.last) : engine::GenerateStart::from_scene(scene);
     } else {
       path = o->output;
       scene = core::load_scene(o->scene);
+      check_output(path, "-o", {{o->scene, "the scene file"}, {scene.start.from, "start.from of " + o->scene}},
+                   Existing::needs_force, o->force);
       start = engine::GenerateStart::from_scene(scene);
-      writer.emplace(core::RunWriter::create(path, scene.text, core::Provenance::current(scene.system.seed)));
+      writer.emplace(core::RunWriter::create(path, scene.text, core::Provenance::current(scene.system.seed),
+                                             o->force ? core::IfExists::replace : core::IfExists::refuse));
     }
 
     g_stop.store(false);

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "output_path.hpp"
 #include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/network/indeterminacy.hpp"
@@ -55,6 +56,8 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--json", o->json, "Write the full report, one entry per contact, as JSON");
   return [o, &g] {
     o->in.validate();
+    check_output(o->json, "--json", {{o->in.run, "the run file"}, {o->in.lammps_atoms, "--lammps-atoms"},
+                                     {o->in.lammps_contacts, "--lammps-contacts"}});
     const PackingInput s = read_packing_input(o->in);
     network::IndeterminacyOptions opt;
     opt.contacts = o->contacts;
@@ -151,7 +154,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
           {"ranges_s", number(r.ranges_s)}, {"mean_range_s", number(r.mean_range_s)}, {"total_s", number(r.total_s)},
           {"total_iterations", r.total_iterations}, {"ranges", ranges}};
       j.update(input_json(s));  // source, state, and the LAMMPS dump names
-      std::ofstream(o->json) << j.dump(2) << "\n";
+      write_output_file(o->json, j.dump(2) + "\n", "--json");
     }
     if (r.n_failed > 0) {
       fmt::print(stderr, "jamkit indeterminacy: {} of {} ranges not solved{}\n", r.n_failed, r.n_sampled,

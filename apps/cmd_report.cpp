@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +24,7 @@
 
 #include "analysis_output.hpp"
 #include "commands.hpp"
+#include "output_path.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/progress.hpp"
 #include "jamkit/core/run_store.hpp"
@@ -71,9 +73,65 @@ void run_analysis_for_report(const core::RunReader& run, const AnalysisFiles& fi
                                       rigidity ? &ro : nullptr);
   write_text_file(files.json, run_json(run.path(), res.states).dump(2) + "\n", "-o");
   write_text_file(files.csv, csv_table(res.states), "-o");
+  // A fresh file, replaced in one rename: no histograms of an older analysis stay behind.
+  core::write_named_arrays(files.hist, res.groups, true);
+}
+
+// Figure formats matplotlib writes (the script checks the installed matplotlib too).
+const std::vector<std::string>& known_formats() {
+  static const std::vector<std::string> f = {"png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg",
+                                             "tif", "tiff", "webp", "pgf", "raw", "rgba"};
+  return f;
+}
+
+void check_formats(const std::string& formats) {
+  std::size_t n = 0;
+  for (std::size_t a = 0; a <= formats.size();) {
+    std::size_t b = formats.find(',', a);
+    if (b == std::string::npos) b = formats.size();
+    std::string f = formats.substr(a, b - a);
+    f.erase(0, f.find_first_not_of(' '));
+    f.erase(f.find_last_not_of(' ') + 1);
+    if (!f.empty()) {
+      ++n;
+      if (std::find(known_formats().begin(), known_formats().end(), f) == known_formats().end())
+        throw core::InputError("command line", 0, "--formats", formats,
+                               fmt::format("unknown figure format '{}' (known: {})", f, fmt::join(known_formats(), ", ")));
+    }
+    a = b + 1;
+  }
+  if (n == 0) throw core::InputError("command line", 0, "--formats", formats, "names no format (e.g. png,pdf)");
+}
+
+// Refuses a report whose files would replace one of its inputs: DIR/analysis.* (unless the
+// input is the very file it would be copied to, which is then left as it is), report.md, the
+// figures and the tables the script writes. Checked before DIR is created or anything is written.
+void check_report_outputs(const ReportOptions& o) {
   std::error_code ec;
-  fs::remove(files.hist, ec);  // a fresh file: no histograms of an older analysis stay behind
-  if (!res.groups.empty()) core::write_named_arrays(files.hist, res.groups);
+  if (fs::exists(fs::symlink_status(o.output, ec)) && !fs::is_directory(o.output, ec))
+    throw core::InputError(o.output, 0, "-o", o.output, "exists and is not a directory");
+  std::vector<NamedInput> inputs = {{o.run, "the run file"}, {o.analysis, "--analysis"}, {o.hist, "--hist"},
+                                    {o.csv, "--csv"}};
+  for (const auto& c : o.compare) inputs.push_back({c, "--compare"});
+  const fs::path dir(o.output);
+  auto check = [&](const std::string& name, const std::string& copied_from) {
+    std::vector<NamedInput> others;
+    for (const auto& in : inputs)
+      if (!(copied_from == in.role && same_file(in.path, (dir / name).string()))) others.push_back(in);
+    check_output((dir / name).string(), "-o", others);
+  };
+  if (!fs::is_directory(o.output, ec)) return;  // created: nothing in it can be an input
+  check("analysis.json", o.analysis.empty() ? "" : "--analysis");
+  check("analysis.csv", o.csv.empty() ? "" : "--csv");
+  check("analysis.h5", o.hist.empty() ? "" : "--hist");
+  if (o.no_figures) return;
+  for (const char* name : {"report.md", "summary.csv", "summary.json", "figure_data.json"}) check(name, "");
+  std::vector<std::string> formats = {"png"};
+  for (const auto& f : known_formats())
+    if (o.formats.find(f) != std::string::npos) formats.push_back(f);
+  for (const char* fig : {"fig1_fn_distribution", "fig2_fit_parameters", "fig3_ft_distribution", "fig4_mobilization",
+                          "fig5_correlation", "fig6_force_chains", "fig7_isostaticity"})
+    for (const auto& f : formats) check(fmt::format("{}.{}", fig, f), "");
 }
 
 // Copies src to dst unless they are the same file.
@@ -131,6 +189,8 @@ double friction_of(const core::RunReader& run, const core::Packing& p) {
 
 int run_report(const ReportOptions& o, const GlobalOptions& g) {
   core::RunReader run(o.run);
+  if (!o.no_figures) check_formats(o.formats);
+  check_report_outputs(o);
   std::error_code ec;
   fs::create_directories(o.output, ec);
   if (ec || !fs::is_directory(o.output))
@@ -146,8 +206,15 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
   if (!o.analysis.empty()) {
     copy_into(o.analysis, files.json, "--analysis");
     if (!o.csv.empty()) copy_into(o.csv, files.csv, "--csv");
-    if (!o.hist.empty()) copy_into(o.hist, files.hist, "--hist");
-    else hist = o.run;  // analyze's default: the histograms live in the run file
+    if (!o.hist.empty()) {
+      copy_into(o.hist, files.hist, "--hist");
+    } else if (core::has_group(o.run, "/analysis")) {
+      hist = o.run;  // written there by jamkit analyze --hist RUN.h5, or by an older analyze by default
+    } else {
+      throw core::InputError(o.run, 0, "--hist", "",
+                             "not given, and the run file holds no histograms (/analysis): give the file of "
+                             "jamkit analyze --hist FILE, or leave out --analysis to analyse in-process");
+    }
   } else if (!o.hist.empty() || !o.csv.empty()) {
     throw core::InputError("", 0, "--hist/--csv", "", "given without --analysis");
   }
@@ -207,7 +274,7 @@ Runner add_report(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("run", o->run, "Run file (HDF5)")->required();
   cmd->add_option("-o,--output", o->output, "Report directory")->required();
   cmd->add_option("--analysis", o->analysis, "Precomputed analysis JSON (jamkit analyze --all --json)");
-  cmd->add_option("--hist", o->hist, "Its histogram file (jamkit analyze --hist; default: the run file)");
+  cmd->add_option("--hist", o->hist, "Its histogram file (jamkit analyze --hist; default: the run file's /analysis)");
   cmd->add_option("--csv", o->csv, "Its CSV table, copied next to the report");
   cmd->add_option("--compare", o->compare, "Analysis JSON of other runs, overlaid in the fit-parameter figure");
   cmd->add_option("--labels", o->labels, "Labels of this run and of each --compare run");

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "output_path.hpp"
 #include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/network/rigidity.hpp"
@@ -47,6 +48,8 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
       ->check(CLI::IsMember({"sparse_qr", "dense_svd"}));
   return [o, &g] {
     o->in.validate();
+    check_output(o->json, "--json", {{o->in.run, "the run file"}, {o->in.lammps_atoms, "--lammps-atoms"},
+                                     {o->in.lammps_contacts, "--lammps-contacts"}});
     const PackingInput s = read_packing_input(o->in);
     network::RigidityOptions opt;
     opt.friction = o->in.mu;
@@ -88,7 +91,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
                           {"frictional", to_json(r.frictional)}, {"frictionless", to_json(r.frictionless)},
                           {"mobilized", to_json(r.mobilized)}};
       j.update(input_json(s));  // source, state, and the LAMMPS dump names
-      std::ofstream(o->json) << j.dump(2) << "\n";
+      write_output_file(o->json, j.dump(2) + "\n", "--json");
     }
     for (const auto* v : {&r.frictional, &r.frictionless})
       if (!v->computed || v->termination != "ok") {

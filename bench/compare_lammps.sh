@@ -39,7 +39,7 @@ if [[ $what == protocol || $what == all ]]; then
   sed "s/^target_mean_overlap = .*/target_mean_overlap = 1.5e-2/; s/^tol = .*/tol = $TOL/" \
     "$here/data/scenes/default.toml" > jk_compress.toml
   t2=$(date +%s.%N)
-  "$jk" -q generate jk_compress.toml -o jk_compress.h5 --threads 1
+  "$jk" -q generate jk_compress.toml -o jk_compress.h5 --force --threads 1
   t3=$(date +%s.%N)
   lw=$(echo "$t1 - $t0" | bc); jw=$(echo "$t3 - $t2" | bc)
   echo "protocol N=$N tol=$TOL to <xi_n> = 1.5e-2: LAMMPS $(cat lmp_compress/summary.txt)"

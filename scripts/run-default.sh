@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job on the bundled default scene, end to end: install, build, generate, analyse, report.
-# Results go to results/default/ (run.h5, analysis.json, analysis.csv, report/).
+# Results go to results/default/ (run.h5, analysis.json, analysis.csv, analysis.h5, report/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
@@ -15,7 +15,9 @@ step() {  # runs one stage; a stage that is not built yet ends the job with a cl
     exit $rc
   fi
 }
-step "$jk" generate data/scenes/default.toml -o "$out/run.h5"
-step "$jk" analyze "$out/run.h5" --all --rigidity --json "$out/analysis.json" --csv "$out/analysis.csv"
-step "$jk" report "$out/run.h5" -o "$out/report" --analysis "$out/analysis.json" --csv "$out/analysis.csv" --vtk
+step "$jk" generate data/scenes/default.toml -o "$out/run.h5" --force   # replaces an earlier result
+step "$jk" analyze "$out/run.h5" --all --rigidity --json "$out/analysis.json" --csv "$out/analysis.csv" \
+  --hist "$out/analysis.h5"
+step "$jk" report "$out/run.h5" -o "$out/report" --analysis "$out/analysis.json" --csv "$out/analysis.csv" \
+  --hist "$out/analysis.h5" --vtk
 echo "run-default: results in $out/ (report: $out/report/report.md)"

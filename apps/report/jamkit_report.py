@@ -952,6 +952,37 @@ def pick_states(jammed, requested, n_default=4):
     return [jammed[q] for q in idx]
 
 
+def check_formats(text, fmts):
+    """Every format one matplotlib can write, else InputProblem (exit code 2) naming it."""
+    supported = plt.figure().canvas.get_supported_filetypes()
+    plt.close("all")
+    bad = [f for f in fmts if f.lower() not in supported]
+    if bad:
+        raise InputProblem(f"--formats = {text}: unknown figure format {bad[0]!r} "
+                           f"(this matplotlib writes: {', '.join(sorted(supported))})")
+
+
+OUTPUT_FILES = ("report.md", "summary.csv", "summary.json", "figure_data.json")
+
+
+def check_outputs(out, fmts, inputs):
+    """An output never replaces an input, and only regular files are replaced (docs/report.md)."""
+    if os.path.lexists(out) and not os.path.isdir(out):
+        raise InputProblem(f"{out}: -o: exists and is not a directory")
+    if not os.path.isdir(out):
+        return
+    names = list(OUTPUT_FILES) + [f"{fig}.{e}" for fig, _ in FIGURES for e in fmts]
+    for name in names:
+        p = os.path.join(out, name)
+        if not os.path.lexists(p):
+            continue
+        if os.path.islink(p) or not os.path.isfile(p):
+            raise InputProblem(f"{p}: -o: not a regular file: only regular files are replaced")
+        for q in inputs:
+            if q and os.path.exists(q) and os.path.samefile(p, q):
+                raise InputProblem(f"{p}: -o: is the input {q}: an output never replaces an input")
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--analysis", required=True, help="analysis JSON (docs/analysis-output.md)")
@@ -967,10 +998,12 @@ def main(argv):
     args = ap.parse_args(argv)
     args.hist = args.hist or args.run
     out = args.output
-    os.makedirs(out, exist_ok=True)
     fmts = [f.strip() for f in args.formats.split(",") if f.strip()]
     if "png" not in fmts:
         fmts.insert(0, "png")  # report.md embeds the PNGs
+    check_formats(args.formats, fmts)
+    check_outputs(out, fmts, [args.analysis, args.hist, args.run] + list(args.compare))
+    os.makedirs(out, exist_ok=True)
 
     states = load_analysis(args.analysis)
     if not os.path.exists(args.run):

@@ -3,14 +3,23 @@
 
 #include <fcntl.h>
 #include <hdf5.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <cstring>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
+#include <fstream>
 #include <functional>
+#include <mutex>
+#include <random>
+#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -48,6 +57,13 @@ class Handle {
     if (id_ >= 0 && close_) close_(id_);
     id_ = H5I_INVALID_HID;
   }
+  // Closes now and returns the close function's status (reset() ignores it).
+  herr_t close_now() {
+    herr_t status = 0;
+    if (id_ >= 0 && close_) status = close_(id_);
+    id_ = H5I_INVALID_HID;
+    return status;
+  }
   hid_t get() const { return id_; }
   bool valid() const { return id_ >= 0; }
 
@@ -58,14 +74,59 @@ class Handle {
 
 void silence_hdf5() {
   static const bool once = [] {
+    // A file whose write failed (a full disk) cannot be closed by HDF5 and made its exit-time
+    // cleanup crash; every file jamkit completes is closed explicitly, so none is needed.
+    H5dont_atexit();
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     return true;
   }();
   (void)once;
 }
 
+// Errors of the system rather than of jamkit: reported as InputError (exit code 2) naming the
+// file, not as internal errors.
+bool environment_errno(int e) {
+  switch (e) {
+    case ENOSPC: case EDQUOT: case EFBIG: case EROFS: case EACCES: case EPERM: case ENOENT:
+    case ENOTDIR: case EISDIR: case EIO: case ENAMETOOLONG: case ELOOP: case EMFILE: case ENFILE:
+      return true;
+    default:
+      return false;
+  }
+}
+
+std::string errno_text(int e) {
+  if (e == EFBIG) return std::string(std::strerror(e)) + " (the file size limit, ulimit -f)";
+  return std::strerror(e);
+}
+
+// The errno an HDF5 failure reports in its error stack ("errno = 28, ..."), else 0.
+int hdf5_errno() {
+  std::string text;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD,
+           [](unsigned, const H5E_error2_t* err, void* data) -> herr_t {
+             if (err->desc) *static_cast<std::string*>(data) += std::string(err->desc) + "\n";
+             return 0;
+           },
+           &text);
+  H5Eclear2(H5E_DEFAULT);
+  static const std::regex re("errno = ([0-9]+)");
+  std::smatch m;
+  if (std::regex_search(text, m, re)) return std::stoi(m[1].str());
+  return 0;
+}
+
+// A failure while writing `path`: what failed, and the errno behind it when there is one.
+struct WriteFailure : std::runtime_error {
+  WriteFailure(const std::string& what, int e) : std::runtime_error(what), err(e) {}
+  int err;
+};
+
 [[noreturn]] void write_failure(const std::string& path, const std::string& what) {
-  throw std::runtime_error(fmt::format("{}: HDF5 write failed: {}", path, what));
+  const int saved = errno;
+  int e = hdf5_errno();
+  if (e == 0) e = saved;
+  throw WriteFailure(fmt::format("{}: HDF5 write failed: {}", path, what), e);
 }
 
 void check(herr_t status, const std::string& path, const std::string& what) {
@@ -87,13 +148,25 @@ hid_t native_type<std::int32_t>() { return H5T_NATIVE_INT32; }
 template <>
 hid_t native_type<std::int64_t>() { return H5T_NATIVE_INT64; }
 
+// Elements per chunk of a stored dataset (512 KiB of float64): one chunk for all but the
+// largest packings, each chunk checked on its own.
+constexpr hsize_t kChunkElements = 65536;
+
+// Every non-empty dataset is chunked with the Fletcher-32 filter, so a reader detects a
+// corrupted chunk (docs/run-file.md, Checksums). An empty dataset holds no data to check.
 template <class T>
 void write_dataset(hid_t parent, const std::string& name, const std::vector<T>& v,
                    const std::string& path) {
   hsize_t dims[1] = {static_cast<hsize_t>(v.size())};
   Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose);
+  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  if (!v.empty()) {
+    const hsize_t chunk[1] = {std::min<hsize_t>(dims[0], kChunkElements)};
+    check(H5Pset_chunk(dcpl.get(), 1, chunk), path, "chunk layout of " + name);
+    check(H5Pset_fletcher32(dcpl.get()), path, "Fletcher-32 filter of " + name);
+  }
   Handle ds(H5Dcreate2(parent, name.c_str(), native_type<T>(), space.get(), H5P_DEFAULT,
-                       H5P_DEFAULT, H5P_DEFAULT),
+                       dcpl.get(), H5P_DEFAULT),
             H5Dclose);
   if (!ds.valid()) write_failure(path, "create dataset " + name);
   if (!v.empty())
@@ -125,40 +198,211 @@ void write_string_attr(hid_t obj, const std::string& name, const std::string& va
   check(H5Awrite(a.get(), type.get(), &p), path, "write attribute " + name);
 }
 
-void fsync_path(const fs::path& p) {
-  int fd = ::open(p.c_str(), O_RDONLY);
-  if (fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
+int fsync_path(const fs::path& p) {
+  int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return errno;
+  const int rc = ::fsync(fd) == 0 ? 0 : errno;
+  ::close(fd);
+  return rc;
+}
+
+// The file a path names once symlinks of its directories are resolved (the file itself may not
+// exist yet): the key of its writer lock.
+fs::path resolved(const std::string& path) {
+  std::error_code ec;
+  fs::path abs = fs::absolute(path, ec);
+  if (ec) abs = path;
+  fs::path parent = abs.parent_path();
+  fs::path canon_parent = fs::weakly_canonical(parent, ec);
+  if (ec) canon_parent = parent;
+  return canon_parent / abs.filename();
+}
+
+// "pid 123 on host h since 2026-01-01T10:00:00Z: jamkit generate ..." for the lock file.
+std::string holder_text() {
+  char host[256] = {0};
+  ::gethostname(host, sizeof host - 1);
+  std::string cmd;
+  std::ifstream in("/proc/self/cmdline", std::ios::binary);
+  std::string raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (char c : raw) cmd += c == '\0' ? ' ' : c;
+  while (!cmd.empty() && cmd.back() == ' ') cmd.pop_back();
+  if (cmd.size() > 300) cmd = cmd.substr(0, 300) + "...";
+  const std::time_t now = std::time(nullptr);
+  char when[32] = {0};
+  std::tm tm{};
+  ::gmtime_r(&now, &tm);
+  std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return fmt::format("pid {} on host {} since {}: {}", ::getpid(), host, when, cmd.empty() ? "?" : cmd);
+}
+
+// The exclusive writer lock of one run file: flock on the sibling `<file>.lock`, which holds the
+// holder's pid, host and command. The lock file is removed when the lock is released; a lock
+// file left by a killed writer is not locked and is taken over. Within one process the lock is
+// shared (a RunWriter and write_named_arrays on the same file): one writer per process is the
+// program's own business, one writer per file across processes is the guarantee.
+class RunLock {
+ public:
+  static std::shared_ptr<RunLock> acquire(const std::string& path) {
+    const fs::path file = resolved(path);
+    const std::string key = file.string();
+    static std::mutex m;
+    static std::map<std::string, std::weak_ptr<RunLock>> held;
+    std::lock_guard<std::mutex> guard(m);
+    if (auto existing = held[key].lock()) return existing;
+    const std::string lock_path = key + ".lock";
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+      if (fd < 0) {
+        const int e = errno;
+        throw InputError(path, 0, "lock file", lock_path,
+                         fmt::format("cannot be created ({}): the run file cannot be written here",
+                                     errno_text(e)));
+      }
+      if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        const int e = errno;
+        std::string holder(512, '\0');
+        const ssize_t n = ::pread(fd, holder.data(), holder.size(), 0);
+        holder.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
+        while (!holder.empty() && (holder.back() == '\n' || holder.back() == '\0')) holder.pop_back();
+        ::close(fd);
+        if (e == EWOULDBLOCK)
+          throw InputError(path, 0, "lock", lock_path,
+                           fmt::format("another writer holds this run file ({}); a run file has one "
+                                       "writer: wait for it to finish or stop it",
+                                       holder.empty() ? "holder not recorded yet" : holder));
+        throw InputError(path, 0, "lock file", lock_path,
+                         fmt::format("cannot be locked ({})", errno_text(e)));
+      }
+      // The file locked must still be the one at lock_path (a releasing writer unlinks it).
+      struct stat a {}, b {};
+      if (::fstat(fd, &a) != 0 || ::stat(lock_path.c_str(), &b) != 0 || a.st_ino != b.st_ino ||
+          a.st_dev != b.st_dev) {
+        ::close(fd);
+        continue;
+      }
+      const std::string text = holder_text() + "\n";
+      if (::ftruncate(fd, 0) == 0) {
+        const ssize_t w = ::pwrite(fd, text.data(), text.size(), 0);
+        (void)w;  // the holder's description is informative only (a full disk may refuse it)
+      }
+      auto lock = std::shared_ptr<RunLock>(new RunLock(file, lock_path, fd));
+      lock->remove_stale_temporaries();
+      held[key] = lock;
+      return lock;
+    }
+    throw InputError(path, 0, "lock file", lock_path, "keeps being replaced by other writers");
   }
+
+  ~RunLock() {
+    ::unlink(lock_path_.c_str());  // still locked: a waiting writer re-checks the inode
+    ::close(fd_);
+  }
+
+  // A fresh temporary name next to the file, unique to this writer and this write.
+  fs::path temporary() {
+    static std::atomic<unsigned> counter{0};
+    static const unsigned salt = std::random_device{}();
+    return fs::path(file_.string() + fmt::format(".partial-{}-{:08x}-{}", ::getpid(), salt, counter++));
+  }
+
+ private:
+  RunLock(fs::path file, std::string lock_path, int fd)
+      : file_(std::move(file)), lock_path_(std::move(lock_path)), fd_(fd) {}
+
+  // Temporaries of this file can only be left by a writer that died while holding the lock
+  // (every write happens under it): removed once the lock is ours. `.partial` alone is the
+  // fixed name of jamkit before unique names.
+  void remove_stale_temporaries() {
+    const std::string prefix = file_.filename().string() + ".partial";
+    std::error_code ec;
+    for (fs::directory_iterator it(file_.parent_path(), ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      if (name.rfind(prefix, 0) == 0 && (name.size() == prefix.size() || name[prefix.size()] == '-')) {
+        std::error_code rm;
+        fs::remove(it->path(), rm);
+      }
+    }
+  }
+
+  fs::path file_;
+  std::string lock_path_;
+  int fd_ = -1;
+};
+
+// File access: the 1.8 file format or later, whose metadata (object headers with their
+// attributes, chunk indexes) carries checksums of its own (docs/run-file.md, Checksums).
+Handle file_access() {
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  return fapl;
+}
+
+// Refuses to replace anything but a regular file (a symlink, directory, device, FIFO).
+void check_replaceable(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) return;  // absent: created
+  if (S_ISREG(st.st_mode)) return;
+  const char* what = S_ISDIR(st.st_mode)   ? "is a directory"
+                     : S_ISLNK(st.st_mode) ? "is a symbolic link (its target is not replaced: name the target itself)"
+                     : S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) ? "is a device"
+                                                                  : "is not a regular file";
+  throw InputError(path, 0, "output", path, std::string(what) + ": only regular files are replaced");
+}
+
+// An environment failure of a write as InputError (exit code 2) naming the file; anything else
+// stays an internal error.
+[[noreturn]] void rethrow_write_failure(const std::string& path, const std::string& field, int err,
+                                        const std::string& what, const std::string& consequence) {
+  if (environment_errno(err))
+    throw InputError(path, 0, field, errno_text(err), "cannot be written: " + consequence);
+  throw std::runtime_error(fmt::format("{} ({}): {}", what, err ? errno_text(err) : "no errno", consequence));
 }
 
 // Applies `modify` to a copy of `path` (or a new file when `fresh`), then renames the copy over
-// the original: a crash at any moment leaves either the old or the new complete file.
-void atomic_update(const std::string& path, bool fresh, const std::function<void(hid_t)>& modify) {
+// the original: a crash at any moment leaves either the old or the new complete file. Runs under
+// the file's writer lock; on any failure the temporary is removed and `path` is unchanged.
+// `field` and `consequence` name what was being written in an error message.
+void atomic_update(const std::string& path, bool fresh, const std::function<void(hid_t)>& modify,
+                   const std::string& field = "file",
+                   const std::string& consequence = "the file is unchanged",
+                   IfExists if_exists = IfExists::replace) {
   silence_hdf5();
+  const auto lock = RunLock::acquire(path);
+  check_replaceable(path);
   const fs::path target(path);
-  const fs::path tmp = fs::path(path + ".partial");
   std::error_code ec;
-  fs::remove(tmp, ec);
-  hid_t f;
-  if (fresh || !fs::exists(target)) {
-    f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  } else {
-    fs::copy_file(target, tmp, fs::copy_options::overwrite_existing);
-    f = H5Fopen(tmp.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-  }
-  if (f < 0) write_failure(path, "cannot open " + tmp.string() + " for writing");
+  if (if_exists == IfExists::refuse && fs::exists(fs::symlink_status(target, ec)))
+    throw InputError(path, 0, "output", path, "exists: give --force to replace it");
+  const fs::path tmp = lock->temporary();
+  auto cleanup = [&] {
+    std::error_code rm;
+    fs::remove(tmp, rm);
+  };
   try {
+    Handle fapl = file_access();
+    hid_t f;
+    if (fresh || !fs::exists(target)) {
+      f = H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get());
+    } else {
+      fs::copy_file(target, tmp, fs::copy_options::none, ec);
+      if (ec) throw WriteFailure(fmt::format("{}: copy to {} failed", path, tmp.string()), ec.value());
+      f = H5Fopen(tmp.c_str(), H5F_ACC_RDWR, fapl.get());
+    }
+    if (f < 0) write_failure(path, "cannot open " + tmp.string() + " for writing");
     Handle file(f, H5Fclose);
     modify(file.get());
     check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), path, "flush");
+    if (file.close_now() < 0) write_failure(path, "close");  // its errors are write errors too
+    if (const int e = fsync_path(tmp); e != 0) throw WriteFailure(path + ": fsync failed", e);
+    if (::rename(tmp.c_str(), target.c_str()) != 0) throw WriteFailure(path + ": rename failed", errno);
+  } catch (const WriteFailure& w) {
+    cleanup();
+    rethrow_write_failure(path, field, w.err, w.what(), consequence);
   } catch (...) {
-    fs::remove(tmp, ec);
+    cleanup();
     throw;
   }
-  fsync_path(tmp);
-  fs::rename(tmp, target);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   fsync_path(dir);
 }
@@ -206,9 +450,26 @@ class Reader {
     if (cls != H5T_INTEGER && cls != H5T_FLOAT)
       throw InputError(path_, 0, field, "", "expected a numeric dataset");
     std::vector<T> v(n);
-    if (n > 0 && H5Dread(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+    if (n > 0 && H5Dread(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) {
+      if (has_fletcher32(ds.get()))
+        throw InputError(path_, 0, field, "", "fails its Fletcher-32 checksum: the stored data is corrupt");
       throw InputError(path_, 0, field, "", "dataset cannot be read (truncated or corrupt file?)");
+    }
     return v;
+  }
+
+  static bool has_fletcher32(hid_t ds) {
+    Handle dcpl(H5Dget_create_plist(ds), H5Pclose);
+    if (!dcpl.valid()) return false;
+    const int n = H5Pget_nfilters(dcpl.get());
+    for (int k = 0; k < n; ++k) {
+      unsigned flags = 0;
+      std::size_t nelmts = 0;
+      if (H5Pget_filter2(dcpl.get(), static_cast<unsigned>(k), &flags, &nelmts, nullptr, 0, nullptr, nullptr) ==
+          H5Z_FILTER_FLETCHER32)
+        return true;
+    }
+    return false;
   }
 
   std::optional<double> attr_double(hid_t obj, const std::string& name) const {
@@ -221,6 +482,18 @@ class Reader {
     if (cls != H5T_INTEGER && cls != H5T_FLOAT) return std::nullopt;
     double v = 0.0;
     if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) return std::nullopt;
+    return v;
+  }
+
+  std::optional<std::int64_t> attr_int64(hid_t obj, const std::string& name) const {
+    if (H5Aexists(obj, name.c_str()) <= 0) return std::nullopt;
+    Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
+    Handle space(H5Aget_space(a.get()), H5Sclose);
+    if (H5Sget_simple_extent_npoints(space.get()) != 1) return std::nullopt;
+    Handle type(H5Aget_type(a.get()), H5Tclose);
+    if (H5Tget_class(type.get()) != H5T_INTEGER) return std::nullopt;
+    std::int64_t v = 0;
+    if (H5Aread(a.get(), H5T_NATIVE_INT64, &v) < 0) return std::nullopt;
     return v;
   }
 
@@ -299,29 +572,54 @@ Provenance Provenance::current(std::uint64_t seed) {
   return p;
 }
 
+std::string scene_digest(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return fmt::format("{:016x}", h);
+}
+
 RunWriter RunWriter::create(const std::string& path, const std::string& scene_text,
-                            const Provenance& prov) {
-  atomic_update(path, true, [&](hid_t f) {
-    write_string_attr(f, "scene", scene_text, path);
-    write_string_attr(f, "format", "jamkit-run", path);
-    write_attr<std::int64_t>(f, "format_version", kFormatVersion, path);
-    write_string_attr(f, "jamkit_version", prov.version, path);
-    write_string_attr(f, "git_hash", prov.git_hash, path);
-    write_attr<std::int64_t>(f, "seed", static_cast<std::int64_t>(prov.seed), path);
-    write_string_attr(f, "units", prov.units, path);
-    create_group(f, "states", path);
-  });
-  return RunWriter(path, 0);
+                            const Provenance& prov, IfExists if_exists) {
+  auto lock = RunLock::acquire(path);
+  atomic_update(
+      path, true,
+      [&](hid_t f) {
+        write_string_attr(f, "scene", scene_text, path);
+        write_string_attr(f, "format", "jamkit-run", path);
+        write_attr<std::int64_t>(f, "format_version", kFormatVersion, path);
+        write_string_attr(f, "jamkit_version", prov.version, path);
+        write_string_attr(f, "git_hash", prov.git_hash, path);
+        write_attr<std::int64_t>(f, "seed", static_cast<std::int64_t>(prov.seed), path);
+        write_string_attr(f, "units", prov.units, path);
+        create_group(f, "states", path);
+      },
+      "file", "no run file was created", if_exists);
+  return RunWriter(path, 0, std::move(lock), scene_digest(scene_text));
 }
 
 RunWriter RunWriter::open_existing(const std::string& path) {
-  Reader r(path);
-  return RunWriter(path, count_states(r));
+  std::error_code ec;
+  std::string target = path;
+  if (fs::is_symlink(fs::symlink_status(path, ec))) target = fs::canonical(path, ec).string();
+  if (ec) target = path;
+  auto lock = RunLock::acquire(target);  // before reading: nobody appends behind our back
+  Reader r(target);
+  const auto scene = r.attr_string(r.file(), "scene");
+  return RunWriter(target, count_states(r), std::move(lock), scene ? scene_digest(*scene) : std::string());
 }
+
+RunWriter::~RunWriter() = default;
 
 void RunWriter::append_state(const Packing& p, const StateInfo& info) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string name = std::to_string(n_states_);
+  const std::string kept = n_states_ == 0 ? std::string("the run file is unchanged (no state stored yet)")
+                                          : fmt::format("the run file is unchanged, holding states 0..{}; "
+                                                        "continue with: jamkit generate --resume {}",
+                                                        n_states_ - 1, path_);
   atomic_update(path_, false, [&](hid_t f) {
     Handle states = H5Lexists(f, "states", H5P_DEFAULT) > 0
                         ? Handle(H5Gopen2(f, "states", H5P_DEFAULT), H5Gclose)
@@ -368,8 +666,9 @@ void RunWriter::append_state(const Packing& p, const StateInfo& info) {
     write_attr<std::int64_t>(gid, "n_particles", static_cast<std::int64_t>(p.size()), path_);
     write_attr<std::int64_t>(gid, "n_contacts", static_cast<std::int64_t>(nc), path_);
     write_string_attr(gid, "termination", info.termination, path_);
+    if (!digest_.empty()) write_string_attr(gid, "scene_digest", digest_, path_);
     for (const auto& [k, v] : info.extra) write_attr(gid, k, v, path_);
-  });
+  }, "/states/" + name, kept);
   ++n_states_;
   write_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -379,9 +678,18 @@ RunReader::RunReader(std::string path) : path_(std::move(path)) {
   n_states_ = count_states(r);
 }
 
-std::string RunReader::scene_text() const {
+std::string RunReader::scene_text() const { return stored_scene().value_or(""); }
+
+std::optional<std::uint64_t> RunReader::stored_seed() const {
   Reader r(path_);
-  return r.attr_string(r.file(), "scene").value_or("");
+  const auto v = r.attr_int64(r.file(), "seed");
+  if (!v) return std::nullopt;
+  return static_cast<std::uint64_t>(*v);  // written as the int64 of the uint64 seed
+}
+
+std::optional<std::string> RunReader::stored_scene() const {
+  Reader r(path_);
+  return r.attr_string(r.file(), "scene");
 }
 
 std::optional<Provenance> RunReader::provenance() const {
@@ -391,10 +699,46 @@ std::optional<Provenance> RunReader::provenance() const {
   Provenance p;
   p.version = *v;
   p.git_hash = r.attr_string(r.file(), "git_hash").value_or("");
-  p.seed = static_cast<std::uint64_t>(r.attr_double(r.file(), "seed").value_or(0.0));
+  p.seed = static_cast<std::uint64_t>(r.attr_int64(r.file(), "seed").value_or(0));
   p.units = r.attr_string(r.file(), "units").value_or("");
   return p;
 }
+
+namespace {
+// The attributes of the state group `gid` (named `base` in messages).
+StateInfo read_info(const Reader& r, hid_t gid, const std::string& base) {
+  StateInfo in;
+  in.mean_overlap = r.required_attr(gid, "mean_overlap", base + "@mean_overlap");
+  in.packing_fraction = r.required_attr(gid, "packing_fraction", base + "@packing_fraction");
+  in.max_residual = r.required_attr(gid, "max_residual", base + "@max_residual");
+  in.tol = r.required_attr(gid, "tol", base + "@tol");
+  in.max_torque_residual = r.attr_double(gid, "max_torque_residual").value_or(kNaN);
+  in.mean_fn = r.attr_double(gid, "mean_fn").value_or(kNaN);
+  in.steps = static_cast<std::int64_t>(r.attr_double(gid, "steps").value_or(-1.0));
+  in.total_steps = static_cast<std::int64_t>(r.attr_double(gid, "total_steps").value_or(-1.0));
+  in.wall_s = r.attr_double(gid, "wall_s").value_or(kNaN);
+  in.total_wall_s = r.attr_double(gid, "total_wall_s").value_or(kNaN);
+  in.termination = r.attr_string(gid, "termination").value_or("");
+  in.scene_digest = r.attr_string(gid, "scene_digest").value_or("");
+  // Every other numeric scalar attribute goes back into `extra` (the engine keeps what a resumed
+  // run needs there), so append_state(read_state(k)) round-trips.
+  static const std::set<std::string> known = {
+      "Lx", "Ly", "mean_overlap", "packing_fraction", "max_residual", "max_torque_residual", "tol",
+      "mean_fn", "friction", "steps", "total_steps", "wall_s", "total_wall_s", "n_particles",
+      "n_contacts", "termination", "scene_digest"};
+  std::vector<std::string> names;
+  H5Aiterate2(gid, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+              [](hid_t, const char* name, const H5A_info_t*, void* data) -> herr_t {
+                static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+                return 0;
+              },
+              &names);
+  for (const auto& name : names)
+    if (!known.count(name))
+      if (auto v = r.attr_double(gid, name)) in.extra[name] = *v;
+  return in;
+}
+}  // namespace
 
 StoredState RunReader::read_state(std::size_t k) const {
   if (k >= n_states_)
@@ -462,36 +806,21 @@ StoredState RunReader::read_state(std::size_t k) const {
   }
   p.friction = r.attr_double(gid, "friction").value_or(kNaN);
 
-  StateInfo& in = s.info;
-  in.mean_overlap = r.required_attr(gid, "mean_overlap", base + "@mean_overlap");
-  in.packing_fraction = r.required_attr(gid, "packing_fraction", base + "@packing_fraction");
-  in.max_residual = r.required_attr(gid, "max_residual", base + "@max_residual");
-  in.tol = r.required_attr(gid, "tol", base + "@tol");
-  in.max_torque_residual = r.attr_double(gid, "max_torque_residual").value_or(kNaN);
-  in.mean_fn = r.attr_double(gid, "mean_fn").value_or(kNaN);
-  in.steps = static_cast<std::int64_t>(r.attr_double(gid, "steps").value_or(-1.0));
-  in.total_steps = static_cast<std::int64_t>(r.attr_double(gid, "total_steps").value_or(-1.0));
-  in.wall_s = r.attr_double(gid, "wall_s").value_or(kNaN);
-  in.total_wall_s = r.attr_double(gid, "total_wall_s").value_or(kNaN);
-  in.termination = r.attr_string(gid, "termination").value_or("");
-  // Every other numeric scalar attribute goes back into `extra` (the engine keeps what a resumed
-  // run needs there), so append_state(read_state(k)) round-trips.
-  static const std::set<std::string> known = {
-      "Lx", "Ly", "mean_overlap", "packing_fraction", "max_residual", "max_torque_residual", "tol",
-      "mean_fn", "friction", "steps", "total_steps", "wall_s", "total_wall_s", "n_particles",
-      "n_contacts", "termination"};
-  std::vector<std::string> names;
-  H5Aiterate2(gid, H5_INDEX_NAME, H5_ITER_INC, nullptr,
-              [](hid_t, const char* name, const H5A_info_t*, void* data) -> herr_t {
-                static_cast<std::vector<std::string>*>(data)->emplace_back(name);
-                return 0;
-              },
-              &names);
-  for (const auto& name : names)
-    if (!known.count(name))
-      if (auto v = r.attr_double(gid, name)) in.extra[name] = *v;
+  s.info = read_info(r, gid, base);
   validate_packing(p, path_ + ":" + base);
   return s;
+}
+
+StateInfo RunReader::read_state_info(std::size_t k) const {
+  if (k >= n_states_)
+    throw InputError(path_, 0, "state", std::to_string(k),
+                     n_states_ == 0 ? std::string("the run holds no state")
+                                    : fmt::format("the run holds states 0..{}", n_states_ - 1));
+  Reader r(path_);
+  const std::string base = fmt::format("/states/{}", k);
+  Handle states = r.open_group(r.file(), "states", "/states");
+  Handle g = r.open_group(states.get(), std::to_string(k), base);
+  return read_info(r, g.get(), base);
 }
 
 namespace {
@@ -512,10 +841,20 @@ void write_named_arrays(const std::string& path, const std::string& group, const
   atomic_update(path, false, [&](hid_t f) { write_group(f, path, group, a); });
 }
 
-void write_named_arrays(const std::string& path, const std::map<std::string, NamedArrays>& groups) {
-  atomic_update(path, false, [&](hid_t f) {
+void write_named_arrays(const std::string& path, const std::map<std::string, NamedArrays>& groups,
+                        bool fresh_file) {
+  atomic_update(path, fresh_file, [&](hid_t f) {
     for (const auto& [group, a] : groups) write_group(f, path, group, a);
   });
+}
+
+bool has_group(const std::string& path, const std::string& group) {
+  silence_hdf5();
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec) || H5Fis_hdf5(path.c_str()) <= 0) return false;
+  Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!f.valid()) return false;
+  return H5Lexists(f.get(), group.c_str(), H5P_DEFAULT) > 0;
 }
 
 NamedArrays read_named_arrays(const std::string& path, const std::string& group) {

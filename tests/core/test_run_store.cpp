@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <sys/stat.h>
+
 #include <signal.h>
 #include <unistd.h>
 
@@ -135,7 +137,8 @@ TEST_CASE("Packing -> HDF5 -> Packing round-trips bit for bit", "[unit]") {
   CHECK(w2.n_states() == 4);
   w2.append_state(ps[0], some_info(4));
   CHECK(RunReader(path).n_states() == 5);
-  CHECK_FALSE(std::filesystem::exists(path + ".partial"));
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))  // no temporary left
+    CHECK(e.path().filename().string().find(".partial") == std::string::npos);
 }
 
 TEST_CASE("a run file is readable by h5py with only the names of SPEC.md", "[unit]") {
@@ -212,8 +215,11 @@ TEST_CASE("a writer killed at any moment leaves every completed state readable",
       CHECK(s.packing.size() == 2000);
       CHECK(s.info.steps == 1000 + static_cast<std::int64_t>(k));
     }
-    std::filesystem::remove(path + ".partial");
   }
+  // The killed writers' temporaries (unique names) and lock file are taken over by the next one.
+  { auto w = RunWriter::open_existing(path); }
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    CHECK(e.path().filename().string() == "run.h5");
 }
 
 TEST_CASE("malformed and truncated files are rejected with a clear error", "[unit]") {
@@ -285,4 +291,72 @@ TEST_CASE("named arrays go into a group of a run file without disturbing its sta
   CHECK(b.attributes.at("n") == 7.0);
   CHECK(b.text_attributes.at("kind") == "linear");
   CHECK(RunReader(path).n_states() == 1);
+}
+
+TEST_CASE("a run file has one writer: the lock names its holder and is shared within a process", "[unit]") {
+  test::TempDir dir;
+  const std::string path = dir.file("run.h5");
+  auto w = RunWriter::create(path, "scene", Provenance::current(1));
+  w.append_state(random_packing(1, 10, 12), some_info(0));
+  REQUIRE(std::filesystem::exists(path + ".lock"));
+  CHECK_THAT(test::read_text(path + ".lock"), Catch::Contains("pid " + std::to_string(::getpid())));
+  // Another process is refused at once (exit 2 from the CLI, naming this process).
+  const auto r = test::run_command(std::string(JAMKIT_BINARY) + " -q generate --resume " + path);
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("another writer"));
+  CHECK_THAT(r.output, Catch::Contains("pid " + std::to_string(::getpid())));
+  CHECK(RunReader(path).n_states() == 1);
+  // This process may still add named arrays while it writes.
+  NamedArrays a;
+  a.columns["c"] = {1.0};
+  write_named_arrays(path, "/analysis/x", a);
+  w.append_state(random_packing(2, 10, 12), some_info(1));
+  CHECK(RunReader(path).n_states() == 2);
+}
+
+TEST_CASE("only regular files are replaced by a writer", "[unit]") {
+  test::TempDir dir;
+  test::write_text(dir.file("target"), "keep");
+  std::filesystem::create_symlink(dir.file("target"), dir.file("link.h5"));
+  std::filesystem::create_directory(dir.file("d.h5"));
+  REQUIRE(::mkfifo(dir.file("f.h5").c_str(), 0644) == 0);
+  for (const char* name : {"link.h5", "d.h5", "f.h5"}) {
+    INFO(name);
+    REQUIRE_THROWS_AS(RunWriter::create(dir.file(name), "scene", Provenance::current(1)), InputError);
+  }
+  CHECK(test::read_text(dir.file("target")) == "keep");
+  CHECK(std::filesystem::is_symlink(dir.file("link.h5")));
+  // IfExists::refuse keeps an existing run.
+  RunWriter::create(dir.file("r.h5"), "scene", Provenance::current(1));
+  REQUIRE_THROWS_WITH(RunWriter::create(dir.file("r.h5"), "other", Provenance::current(1), IfExists::refuse),
+                      Catch::Contains("--force"));
+  CHECK(RunReader(dir.file("r.h5")).scene_text() == "scene");
+  // --resume through a symlink updates its target and keeps the link.
+  std::filesystem::create_symlink(dir.file("r.h5"), dir.file("alias.h5"));
+  RunWriter::open_existing(dir.file("alias.h5")).append_state(random_packing(1, 10, 12), some_info(0));
+  CHECK(std::filesystem::is_symlink(dir.file("alias.h5")));
+  CHECK(RunReader(dir.file("r.h5")).n_states() == 1);
+}
+
+TEST_CASE("Fletcher-32: a flipped byte in a dataset is refused naming it; the digest is stored", "[unit]") {
+  test::TempDir dir;
+  const std::string path = dir.file("run.h5");
+  const std::string scene = "[system]\nn_particles = 300\n";
+  auto w = RunWriter::create(path, scene, Provenance::current(1));
+  const Packing p = random_packing(5, 300, 500);
+  w.append_state(p, some_info(0));
+  w = RunWriter(std::move(w));  // movable, the lock moves with it
+  CHECK(RunReader(path).read_state_info(0).scene_digest == scene_digest(scene));
+  CHECK(scene_digest(scene) != scene_digest(scene + " "));
+  std::string bytes = test::read_text(path);
+  std::vector<double> fns;
+  for (const auto& c : p.contacts) fns.push_back(c.fn);
+  const std::string pattern(reinterpret_cast<const char*>(fns.data()), fns.size() * sizeof(double));
+  const auto at = bytes.find(pattern);
+  REQUIRE(at != std::string::npos);
+  bytes[at + 17] ^= 0x01;
+  test::write_text(path, bytes);
+  REQUIRE_THROWS_WITH(RunReader(path).read_state(0),
+                      Catch::Contains("/states/0/contacts/fn") && Catch::Contains("Fletcher-32"));
 }

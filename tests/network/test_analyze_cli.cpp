@@ -50,7 +50,12 @@ std::string write_run(const test::TempDir& dir, const std::string& scene = "[con
 TEST_CASE("analyze a run file: one state and all states", "[cli]") {
   test::TempDir dir;
   const std::string run = write_run(dir);
+  const std::string untouched = test::read_text(run);
   auto r = test::run_jamkit("analyze " + run + " --state 0 --json " + dir.file("s0.json"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK(test::read_text(run) == untouched);  // a reader never writes into its input by default
+  r = test::run_jamkit("analyze " + run + " --state 0 --json " + dir.file("s0.json") + " --hist " + run);
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   CHECK_THAT(r.output, Catch::Contains("z = "));
@@ -74,7 +79,7 @@ TEST_CASE("analyze a run file: one state and all states", "[cli]") {
     CHECK(s0["fit_fn"].contains(k));
   CHECK(s0["fit_fn_exp"]["delta"] == 1.0);
   CHECK(s0["fit_fn_gauss"]["delta"] == 2.0);
-  // Histograms went into the run file.
+  // Histograms went into the run file, as --hist asked.
   const auto h = core::read_named_arrays(run, "/analysis/states/0/hist_fn_lin");
   CHECK(h.columns.at("counts").size() == 50);
   CHECK(h.columns.at("edges").size() == 51);
@@ -130,9 +135,9 @@ TEST_CASE("analyze: mu zero and mu override", "[cli]") {
   }
   CHECK(j["rattler_min_contacts"] == 3);
   // Analysing a state again replaces its histogram groups: none of eta is left from mu = 0.5.
-  REQUIRE(test::run_jamkit("-q analyze " + run + " --state 0").exit_code == 0);
+  REQUIRE(test::run_jamkit("-q analyze " + run + " --state 0 --hist " + run).exit_code == 0);
   CHECK_NOTHROW(core::read_named_arrays(run, "/analysis/states/0/hist_eta_lin"));
-  REQUIRE(test::run_jamkit("-q analyze " + run + " --state 0 --mu 0").exit_code == 0);
+  REQUIRE(test::run_jamkit("-q analyze " + run + " --state 0 --mu 0 --hist " + run).exit_code == 0);
   CHECK_THROWS_AS(core::read_named_arrays(run, "/analysis/states/0/hist_eta_lin"), core::InputError);
   CHECK_NOTHROW(core::read_named_arrays(run, "/analysis/states/0/hist_fn_lin"));
 }
@@ -154,7 +159,7 @@ TEST_CASE("analyze: bad input exits with code 2 and says why", "[cli]") {
   CHECK_THAT(r.output, Catch::Contains("not an HDF5 file"));
   r = test::run_jamkit("analyze " + run + " --hist /no/such/dir/h.h5");
   CHECK(r.exit_code == 2);
-  CHECK_THAT(r.output, Catch::Contains("--no-hist"));
+  CHECK_THAT(r.output, Catch::Contains("/no/such/dir does not exist"));
   r = test::run_jamkit("analyze " + run + " --mu nan");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("--mu = nan"));

@@ -120,9 +120,14 @@ TEST_CASE("report rejects bad input with exit code 2 and one line", "[cli]") {
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("/no/such.json"));
   test::write_text(dir.file("bad.json"), "{\"states\": [ {\"state\": 0,");
-  r = test::run_jamkit("report " + fx + "/run.h5 -o " + dir.file("c") + " --analysis " + dir.file("bad.json"));
+  r = test::run_jamkit("report " + fx + "/run.h5 -o " + dir.file("c") + " --analysis " + dir.file("bad.json") +
+                       " --hist " + fx + "/analysis.h5");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("not JSON"));
+  // --analysis without --hist: the run file must hold the histograms (analyze writes none by default).
+  r = test::run_jamkit("report " + fx + "/run.h5 -o " + dir.file("c2") + " --analysis " + fx + "/analysis.json");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("--hist"));
   r = test::run_jamkit("report " + analysis_args(fx) + " -o " + dir.file("d") + " --state 7");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("--state 7"));

@@ -7,8 +7,15 @@
 //                attributes Lx, Ly, mean_overlap, packing_fraction, max_residual, tol
 // Everything else (provenance, velocities, springs, steps, wall time, ...) is optional.
 //
-// Writing is crash-safe: append_state() writes a complete copy next to the file and renames it
-// over the original, so a kill at any moment leaves every completed state readable.
+// Writing is crash-safe: append_state() writes a complete copy next to the file (a temporary
+// name unique to the writer) and renames it over the original, so a kill at any moment leaves
+// every completed state readable. A run file has one writer: RunWriter (and write_named_arrays
+// while it updates a file) holds an exclusive lock on the sibling `<file>.lock` for its whole
+// life; a second writer in another process gets an InputError naming the holder (pid, host,
+// command). Datasets carry Fletcher-32 checksums; a state whose data fails them is refused
+// with an InputError naming the dataset. Only regular files are ever replaced. Environment
+// failures (disk full, read-only or missing directory) are InputErrors naming the file; the
+// file is then unchanged and no temporary is left behind. Details: docs/run-file.md.
 //
 //   core::RunWriter w = core::RunWriter::create("run.h5", scene.text, core::Provenance::current(seed));
 //   w.append_state(packing, info);
@@ -18,6 +25,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,6 +55,9 @@ struct StateInfo {
   double wall_s = kNaN;             // wall time of this state's relaxation  [s]
   double total_wall_s = kNaN;       // wall time of the run so far            [s]
   std::string termination;          // "converged", "max_steps", ... ("" if unknown)
+  // Read back only: scene_digest(scene text) of the run when the state was written ("" when
+  // not recorded, as in files written before jamkit recorded it). Writers ignore this field.
+  std::string scene_digest;
   std::map<std::string, double> extra;  // further numeric attributes, written as they are
 };
 
@@ -55,13 +66,29 @@ struct StoredState {
   StateInfo info;
 };
 
+// FNV-1a 64-bit of the scene text as 16 hex digits: stored with every state so that a scene
+// edited in the file after the states were written is recognised (docs/run-file.md).
+std::string scene_digest(const std::string& scene_text);
+
+// What RunWriter::create does with an existing file at its path.
+enum class IfExists { replace, refuse };
+
 class RunWriter {
  public:
-  // Creates (or truncates) `path` with the scene text and provenance, and no state.
+  // Creates `path` with the scene text and provenance, and no state. An existing regular file
+  // is replaced (IfExists::replace) or refused with an InputError (IfExists::refuse, checked
+  // under the lock); anything else (a directory, a symlink, a device) is always refused.
   static RunWriter create(const std::string& path, const std::string& scene_text,
-                          const Provenance& provenance);
-  // Opens an existing run to append states after its last one (for --resume).
+                          const Provenance& provenance, IfExists if_exists = IfExists::replace);
+  // Opens an existing run to append states after its last one (for --resume). A symlink is
+  // followed: its target is updated, the link stays.
   static RunWriter open_existing(const std::string& path);
+
+  RunWriter(RunWriter&&) noexcept = default;
+  RunWriter& operator=(RunWriter&&) noexcept = default;
+  RunWriter(const RunWriter&) = delete;
+  RunWriter& operator=(const RunWriter&) = delete;
+  ~RunWriter();
 
   // Appends /states/<n_states()>. All or nothing: on any failure the file is unchanged.
   void append_state(const Packing& p, const StateInfo& info);
@@ -70,10 +97,13 @@ class RunWriter {
   double write_seconds() const { return write_s_; }  // total time spent writing
 
  private:
-  RunWriter(std::string path, std::size_t n) : path_(std::move(path)), n_states_(n) {}
+  RunWriter(std::string path, std::size_t n, std::shared_ptr<void> lock, std::string digest)
+      : path_(std::move(path)), n_states_(n), lock_(std::move(lock)), digest_(std::move(digest)) {}
   std::string path_;
   std::size_t n_states_ = 0;
   double write_s_ = 0.0;
+  std::shared_ptr<void> lock_;  // the writer lock, released with the last RunWriter holding it
+  std::string digest_;          // scene_digest of the run's scene, stored with every state
 };
 
 class RunReader {
@@ -84,9 +114,15 @@ class RunReader {
   std::size_t n_states() const { return n_states_; }
   const std::string& path() const { return path_; }
   std::string scene_text() const;                // "" when absent
+  // The root attribute `scene`: nullopt when it is absent or not a string.
+  std::optional<std::string> stored_scene() const;
+  // The root attribute `seed`, read exactly: nullopt when absent or not an integer.
+  std::optional<std::uint64_t> stored_seed() const;
   std::optional<Provenance> provenance() const;  // when recorded
   // Reads state k (0-based). Throws InputError for a missing state or malformed datasets.
   StoredState read_state(std::size_t k) const;
+  // The attributes of state k only (no datasets read): for checks over every state.
+  StateInfo read_state_info(std::size_t k) const;
 
  private:
   std::string path_;
@@ -95,6 +131,7 @@ class RunReader {
 
 // A flat table of named numeric columns (histograms, analysis tables) written to an HDF5 group
 // of a run file or a separate file. Creates the file if missing; replaces the group if present.
+// Takes the file's writer lock for the update (shared with a RunWriter of this process).
 struct NamedArrays {
   std::map<std::string, std::vector<double>> columns;
   std::map<std::string, double> attributes;
@@ -102,7 +139,11 @@ struct NamedArrays {
 };
 void write_named_arrays(const std::string& path, const std::string& group, const NamedArrays& a);
 // Several groups (group path -> arrays) in one crash-safe update: one file copy, not one per group.
-void write_named_arrays(const std::string& path, const std::map<std::string, NamedArrays>& groups);
+// With `fresh_file`, the file is replaced by one holding only these groups.
+void write_named_arrays(const std::string& path, const std::map<std::string, NamedArrays>& groups,
+                        bool fresh_file = false);
 NamedArrays read_named_arrays(const std::string& path, const std::string& group);
+// Whether `path` is an HDF5 file holding `group` (false for a missing or unreadable file).
+bool has_group(const std::string& path, const std::string& group);
 
 }  // namespace jamkit::core

@@ -1,0 +1,23 @@
+// What `jamkit generate --resume RUN.h5` verifies before it continues a run (docs/run-file.md,
+// "What --resume verifies"): the stored scene (present, a string, parses, and equal key by key
+// to a scene given on the command line), the seed, and the grid state of every stored state
+// (grid_index integral, increasing, on the scene's grid and consistent with mean_overlap), and
+// that the last state was written under this very scene (scene_digest, N, mu, tol).
+// A mismatch is a core::InputError (exit code 2) naming the attribute or key.
+#pragma once
+
+#include <optional>
+
+#include "jamkit/core/run_store.hpp"
+#include "jamkit/core/scene.hpp"
+
+namespace jamkit::apps {
+
+struct ResumePlan {
+  core::Scene scene;                       // the run's own scene
+  std::optional<core::StoredState> last;   // the state to continue from (none: start from the scene)
+};
+
+ResumePlan verify_resume(const core::RunReader& run, const core::Scene* given);
+
+}  // namespace jamkit::apps
