@@ -269,7 +269,7 @@ TEST_CASE("a second writer exits 2 at once naming the holder; the first finishes
   const std::string log = dir.file("log.txt");
   const auto r = test::run_command(
       "(" + jk("-q generate " + scene + " -o " + out) + " > " + log + " 2>&1 & pid=$!; " +
-      "while [ ! -e " + out + ".lock ]; do sleep 0.01; done; " +
+      "for i in $(seq 1000); do [ -e " + out + ".lock ] && break; sleep 0.01; done; " +
       jk("-q generate " + scene + " -o " + out + " --force") + "; echo second=$?; " +
       jk("-q generate --resume " + out) + "; echo resume=$?; wait $pid; echo first=$?)");
   INFO(r.output << test::read_text(log));
