@@ -137,7 +137,7 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
   cmd->add_flag("--rigidity", a->rigidity,
                 "Also the equilibrium matrix per state: rank, degree of force indeterminacy, floppy modes (SPQR)");
   cmd->add_option("--mobilized-threshold", a->opt.mobilized_threshold, "eta above this is fully mobilized")
-      ->check(CLI::Range(1e-300, 1.0))
+      ->check(finite_in(1e-300, 1.0))
       ->capture_default_str();
   cmd->add_option("--rattler-min-contacts", a->opt.rattler_min_contacts,
                   "Rattler: fewer than this many force-bearing contacts (0 = 2 frictional, 3 frictionless)")
@@ -147,7 +147,7 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--bins", a->opt.lin_bins, "Linear bins of f~n and f~t")->check(bins)->capture_default_str();
   cmd->add_option("--log-bins", a->opt.log_bins, "Logarithmic bins of f~n and f~t")->check(bins)->capture_default_str();
   cmd->add_option("--log-min", a->opt.log_min, "Lowest logarithmic edge of f~n and f~t, in (0, 1)")
-      ->check(CLI::Range(1e-300, 0.999999))
+      ->check(finite_in(1e-300, 0.999999))
       ->capture_default_str();
   cmd->add_option("--eta-bins", a->opt.eta_bins, "Bins of eta in [0, 1]")->check(bins)->capture_default_str();
   cmd->add_flag("!--no-fits", a->opt.fits, "Skip the fits of P(f~n) and P(f~t)");
@@ -158,7 +158,9 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
                   "Bootstrap resamples over contacts for the fit errors (0: none)")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  cmd->add_option("--fit-seed", a->opt.fit.seed, "Seed of the bootstrap")->capture_default_str();
+  cmd->add_option("--fit-seed", a->opt.fit.seed, "Seed of the bootstrap")
+      ->check(integer_in(0, 18446744073709551615ULL))
+      ->capture_default_str();
   return [a, &g] { return run_analyze(*a, g); };
 }
 

@@ -16,6 +16,7 @@
 #include <omp.h>
 
 #include "commands.hpp"
+#include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/lammps_data.hpp"
 #include "jamkit/core/run_store.hpp"
@@ -65,7 +66,7 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
   tp->add_option("--lammps-data", o->lammps_data, "Packing from a LAMMPS data file (atom_style sphere)")
       ->check(CLI::ExistingFile);
   tp->add_option("--run", o->run, "Packing from a jamkit run file")->check(CLI::ExistingFile);
-  tp->add_option("--state", o->state, "State of --run (-1 = last)");
+  tp->add_option("--state", o->state, "State of --run (-1 = last)")->check(integer_in(-1, kMaxIndex));
   tp->add_option("--scene", o->scene, "Packing from a scene's start (start.from or random placement)")
       ->check(CLI::ExistingFile);
   tp->add_option("--params", o->params, "Scene whose [contact] and protocol.dt are used");

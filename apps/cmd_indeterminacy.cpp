@@ -43,14 +43,14 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
   };
   auto o = std::make_shared<Opts>();
   add_packing_input_options(*cmd, o->in);
-  cmd->add_option("--contacts", o->contacts, "Contacts to sample (-1: all; two LPs each)");
-  cmd->add_option("--seed", o->seed, "Seed of the contact sample");
+  cmd->add_option("--contacts", o->contacts, "Contacts to sample (-1: all; two LPs each)")->check(integer_in(-1, kMaxIndex));
+  cmd->add_option("--seed", o->seed, "Seed of the contact sample")->check(integer_in(0, 18446744073709551615ULL));
   cmd->add_option("--solver", o->solver, "LP solver of the ranges: ipm (interior point) or ipopt")
       ->capture_default_str();
   cmd->add_option("--factor", o->factor, "ipm: factorization of the normal equations: supernodal, cholmod or dense")
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "ipm: contacts solved in parallel (0: all cores)");
-  cmd->add_option("--tol", o->tol, "LP tolerance in units of <fn> (default: ipm 1e-6, ipopt 1e-7)");
+  cmd->add_option("--tol", o->tol, "LP tolerance in units of <fn> (default: ipm 1e-6, ipopt 1e-7)")->check(finite_positive());
   cmd->add_flag("--warm-start", o->warm_start, "Ipopt: start each LP from the previous solution (default: from the observed state)");
   cmd->add_option("--json", o->json, "Write the full report, one entry per contact, as JSON");
   return [o, &g] {

@@ -23,6 +23,7 @@
 
 #include "analysis_output.hpp"
 #include "commands.hpp"
+#include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/progress.hpp"
 #include "jamkit/core/run_store.hpp"
@@ -131,6 +132,7 @@ double friction_of(const core::RunReader& run, const core::Packing& p) {
 
 int run_report(const ReportOptions& o, const GlobalOptions& g) {
   core::RunReader run(o.run);
+  if (run.n_states() == 0) throw core::InputError(o.run, 0, "states", "0", "the run holds no state: nothing to report");
   std::error_code ec;
   fs::create_directories(o.output, ec);
   if (ec || !fs::is_directory(o.output))
@@ -211,8 +213,10 @@ Runner add_report(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--csv", o->csv, "Its CSV table, copied next to the report");
   cmd->add_option("--compare", o->compare, "Analysis JSON of other runs, overlaid in the fit-parameter figure");
   cmd->add_option("--labels", o->labels, "Labels of this run and of each --compare run");
-  cmd->add_option("--states", o->states, "States whose distributions are drawn (default: up to 4, spread)");
-  cmd->add_option("--state", o->state, "State of the single-state panels (default: the last jammed)");
+  cmd->add_option("--states", o->states, "States whose distributions are drawn (default: up to 4, spread)")
+      ->check(integer_in(0, kMaxIndex));
+  cmd->add_option("--state", o->state, "State of the single-state panels (default: the last jammed)")
+      ->check(integer_in(0, kMaxIndex));
   cmd->add_option("--formats", o->formats, "Figure formats besides PNG (comma-separated)");
   cmd->add_flag("--vtk", o->vtk, "Write DIR/vtk/ (VTK XML per state and states.pvd) for ParaView");
   cmd->add_flag("--no-figures", o->no_figures, "Only the analysis files and VTK, no figures");

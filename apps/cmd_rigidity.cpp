@@ -41,8 +41,8 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
   auto o = std::make_shared<Opts>();
   add_packing_input_options(*cmd, o->in);
   cmd->add_option("--json", o->json, "Write the full report as JSON to this file");
-  cmd->add_option("--rank-tol", o->rank_tol, "Absolute rank tolerance (default: the backend's)");
-  cmd->add_option("--mobilized", o->mobilized, "eta above which a contact is fully mobilized");
+  cmd->add_option("--rank-tol", o->rank_tol, "Absolute rank tolerance (default: the backend's)")->check(finite_positive());
+  cmd->add_option("--mobilized", o->mobilized, "eta above which a contact is fully mobilized")->check(finite_in(0.0, 1.0));
   cmd->add_option("--backend", o->backend, "Rank backend: sparse_qr or dense_svd (small systems)")
       ->check(CLI::IsMember({"sparse_qr", "dense_svd"}));
   return [o, &g] {

@@ -1,6 +1,7 @@
 #include "packing_input.hpp"
 
 #include <cmath>
+#include <string>
 
 #include <fmt/format.h>
 
@@ -27,9 +28,67 @@ void PackingInputArgs::validate(const std::vector<std::pair<const char*, bool>>&
     throw core::InputError("", 0, "--mu", core::format_value(mu), "must be finite and >= 0");
 }
 
+namespace {
+std::string shown(const std::string& s) { return s.size() <= 40 ? s : s.substr(0, 30) + "…"; }
+}  // namespace
+
+CLI::Validator integer_in(long long lo, unsigned long long hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& s) -> std::string {
+        const std::string why = fmt::format("{}: must be an integer in [{}, {}]", shown(s), lo, hi);
+        std::size_t k = 0;
+        const bool neg = !s.empty() && s[0] == '-';
+        if (!s.empty() && (s[0] == '-' || s[0] == '+')) k = 1;
+        if (k == s.size()) return why;
+        for (std::size_t q = k; q < s.size(); ++q)
+          if (s[q] < '0' || s[q] > '9') return why;
+        const std::string digits = s.substr(k);
+        if (digits.size() > 19) return why;  // beyond any 64-bit integer
+        const unsigned long long v = std::stoull(digits);
+        if (neg ? (lo >= 0 || v > static_cast<unsigned long long>(-(lo + 1)) + 1) : v > hi) return why;
+        if (!neg && lo > 0 && v < static_cast<unsigned long long>(lo)) return why;
+        return {};
+      },
+      fmt::format("INT in [{}, {}]", lo, hi));
+}
+
+CLI::Validator finite_in(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& s) -> std::string {
+        std::size_t used = 0;
+        double v = 0.0;
+        try {
+          v = std::stod(s, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != s.size() || !std::isfinite(v) || v < lo || v > hi)
+          return fmt::format("{}: must be a finite number in [{}, {}]", shown(s), lo, hi);
+        return {};
+      },
+      fmt::format("FLOAT in [{}, {}]", lo, hi));
+}
+
+CLI::Validator finite_positive() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        std::size_t used = 0;
+        double v = 0.0;
+        try {
+          v = std::stod(s, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != s.size() || !std::isfinite(v) || !(v > 0.0))
+          return fmt::format("{}: must be a finite number > 0", shown(s));
+        return {};
+      },
+      "FLOAT > 0");
+}
+
 void add_packing_input_options(CLI::App& cmd, PackingInputArgs& a) {
   cmd.add_option("run", a.run, "jamkit run file (HDF5)");
-  cmd.add_option("--state", a.state, "State of the run (default: the last one)")->check(CLI::NonNegativeNumber);
+  cmd.add_option("--state", a.state, "State of the run (default: the last one)")->check(integer_in(0, kMaxIndex));
   cmd.add_option("--lammps-atoms", a.lammps_atoms, "LAMMPS atom dump (dump custom: id x y radius ...)");
   cmd.add_option("--lammps-contacts", a.lammps_contacts, "LAMMPS local dump of the contacts");
   cmd.add_option("--contact-columns", a.contact_columns,

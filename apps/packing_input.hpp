@@ -40,6 +40,17 @@ struct PackingInputArgs {
   void validate(const std::vector<std::pair<const char*, bool>>& run_only = {}) const;
 };
 
+// Checks of numeric flags that CLI11's own (CLI::Range, CLI::NonNegativeNumber) let through or
+// word badly: `nan` passes a Range, `--seed -1` wraps to 2^64-1, an integer beyond the type
+// overflows, a range's bound prints as a 309-digit number. Each refuses with a short reason
+// (exit 2, "--flag: VALUE: must be ...").
+//   integer_in(lo, hi)   a decimal integer literal in [lo, hi] (no fraction, no exponent)
+//   finite_in(lo, hi)    a finite number in [lo, hi]; finite_positive(): finite and > 0
+CLI::Validator integer_in(long long lo, unsigned long long hi);
+CLI::Validator finite_in(double lo, double hi);
+CLI::Validator finite_positive();
+inline constexpr long long kMaxIndex = 2147483647;  // particle, contact and state indices are int32
+
 // Registers `run`, --state, --lammps-atoms, --lammps-contacts, --contact-columns and --mu on
 // `cmd`, writing into `a` (which must outlive the parse).
 void add_packing_input_options(CLI::App& cmd, PackingInputArgs& a);

@@ -8,6 +8,7 @@ add_library(jamkit_core
   src/progress.cpp
   src/run_store.cpp
   src/scene.cpp
+  src/validate_packing.cpp
   src/vtk.cpp
 )
 add_library(jamkit::core ALIAS jamkit_core)

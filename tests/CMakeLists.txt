@@ -23,6 +23,7 @@ endfunction()
 
 jamkit_add_tests(jamkit_core_tests
   SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp
+    core/test_input_validation.cpp
   LIBS jamkit::core)
 
 jamkit_add_tests(jamkit_network_tests

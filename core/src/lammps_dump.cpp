@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <numeric>
 #include <sstream>
@@ -15,6 +16,14 @@
 namespace jamkit::core {
 
 namespace {
+
+// Unwrapped coordinates (xu, yu) are accepted up to this many box lengths from the box.
+constexpr double kMaxImages = 1000.0;
+// Dumps print positions with few digits (LAMMPS's default %g: 6 significant): distances and
+// overlaps computed from them are trusted to this fraction of the box length.
+constexpr double kDumpLengthTolerance = 3e-5;
+// Relative tolerance of redundant force columns (fn against fnx, fny; ftmag against ftx, fty).
+constexpr double kDumpForceTolerance = 1e-4;
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -64,6 +73,8 @@ Snapshot read_snapshot(const std::string& path, const std::string& body,
                        const std::string& count_item) {
   std::ifstream in(path);
   if (!in) throw InputError(path, 0, "", "", "cannot open (no such file or not readable)");
+  std::error_code size_ec;
+  const auto file_size = std::filesystem::file_size(path, size_ec);
   Snapshot s;
   s.path = path;
   std::string line;
@@ -111,6 +122,9 @@ Snapshot read_snapshot(const std::string& path, const std::string& body,
           throw InputError(path, ln, "BOX BOUNDS", line, "expected `lo hi` on each of 3 lines");
         s.lo[d] = parse_double(w[0], path, ln, "BOX BOUNDS lo");
         s.hi[d] = parse_double(w[1], path, ln, "BOX BOUNDS hi");
+        if (d < 2 && !(s.hi[d] > s.lo[d]))
+          throw InputError(path, ln, fmt::format("BOX BOUNDS {}lo {}hi", "xy"[d], "xy"[d]),
+                           fmt::format("{} {}", w[0], w[1]), "lo must be < hi");
       }
       s.has_box = true;
     } else if (item.rfind(body, 0) == 0) {
@@ -118,6 +132,16 @@ Snapshot read_snapshot(const std::string& path, const std::string& body,
       s.header_line = ln;
       if (s.count < 0)
         throw InputError(path, ln, "ITEM: " + count_item, "", "missing before ITEM: " + body);
+      // Bound the count by what the file can hold (a value and a separator per column) before
+      // allocating anything for it.
+      const auto pos = in.tellg();
+      const std::uintmax_t rest = size_ec || pos < 0 ? 0 : file_size - static_cast<std::uintmax_t>(pos);
+      const std::uintmax_t per_row = 2 * std::max<std::size_t>(s.columns.size(), 1);
+      if (static_cast<std::uintmax_t>(s.count) > rest / per_row)
+        throw InputError(path, s.count_line, count_item, std::to_string(s.count),
+                         fmt::format("more rows than the rest of the file ({} bytes) can hold with {} "
+                                     "columns: the header lies or the dump is truncated",
+                                     rest, s.columns.size()));
       s.rows.reserve(static_cast<std::size_t>(s.count));
       s.row_lines.reserve(static_cast<std::size_t>(s.count));
       for (std::int64_t k = 0; k < s.count; ++k) {
@@ -129,6 +153,16 @@ Snapshot read_snapshot(const std::string& path, const std::string& body,
                                        s.columns.size(), s.header_line));
         s.rows.push_back(std::move(w));
         s.row_lines.push_back(ln);
+      }
+      // The count must not be smaller than the rows: after them comes the next snapshot or
+      // the end of the file.
+      while (std::getline(in, line)) {
+        ++ln;
+        if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+        if (line.rfind("ITEM:", 0) != 0)
+          throw InputError(path, ln, fmt::format("row {} of ITEM: {}", s.count + 1, body), line.substr(0, 60),
+                           fmt::format("more rows than {} = {} (line {})", count_item, s.count, s.count_line));
+        break;
       }
       break;  // first snapshot only
     } else {
@@ -244,6 +278,21 @@ LammpsImport read_lammps_dumps(const std::string& atoms_path, const std::string&
     else at.x -= a.lo[0];
     if (scaled_y) at.y *= ly;
     else at.y -= a.lo[1];
+    // Before wrapping (docs/lammps.md): wrapped coordinates (x, xs) within half a box length
+    // of the box (LAMMPS re-wraps atoms only when it rebuilds its neighbour lists), unwrapped
+    // ones (xu) within kMaxImages box lengths, where wrapping keeps ~1e-13 of L.
+    for (int d = 0; d < 2; ++d) {
+      const double v = d == 0 ? at.x : at.y, l = d == 0 ? lx : ly;
+      const auto col = static_cast<std::size_t>(d == 0 ? cx : cy);
+      const std::string& name = a.columns[col];
+      const bool unwrapped = name.size() == 2 && name[1] == 'u';
+      const double reach = unwrapped ? kMaxImages * l : 0.5 * l;
+      if (!(v >= -reach && v <= l + reach))
+        throw InputError(atoms_path, ln, field(name.c_str()), w[col],
+                         fmt::format("far outside the box [{}, {}]: more than {}", a.lo[d], a.hi[d],
+                                     unwrapped ? fmt::format("{} box lengths (unwrapped)", kMaxImages)
+                                               : std::string("half a box length")));
+    }
     at.r = cr >= 0 ? parse_double(w[static_cast<std::size_t>(cr)], atoms_path, ln, field("radius"))
                    : 0.5 * parse_double(w[static_cast<std::size_t>(cd)], atoms_path, ln, field("diameter"));
     if (!(at.r > 0.0))
@@ -294,6 +343,7 @@ LammpsImport read_lammps_dumps(const std::string& atoms_path, const std::string&
   std::vector<Row> rows;
   rows.reserve(c.rows.size());
   double dist_mis = 0.0, ftm_mis = 0.0, fn_sum = 0.0;
+  const double len_tol = kDumpLengthTolerance * std::max(lx, ly);
   for (std::size_t k = 0; k < c.rows.size(); ++k) {
     const auto& w = c.rows[k];
     const long ln = c.row_lines[k];
@@ -317,17 +367,47 @@ LammpsImport read_lammps_dumps(const std::string& atoms_path, const std::string&
     const double len = std::hypot(d.x, d.y);
     if (!(len > 0.0)) throw InputError(contacts_path, ln, "id1 id2", fmt::format("{} {}", w[0], w[1]), "the two atoms sit at the same point");
     const double nx = d.x / len, ny = d.y / len, tx = -ny, ty = nx;  // t = z x n
-    if (r_dist >= 0) dist_mis = std::max(dist_mis, std::abs(col(r_dist, "dist") - len));
+    const auto ids = [&] { return fmt::format("{} {}", w[static_cast<std::size_t>(r_id1)], w[static_cast<std::size_t>(r_id2)]); };
+    const double rsum = p.radius[ua] + p.radius[ub];
+    if (!(rsum - len >= -len_tol))
+      throw InputError(contacts_path, ln, "id1 id2", ids(),
+                       fmt::format("the listed pair does not overlap in {}: distance {:.9g} > r1 + r2 = {:.9g} "
+                                   "(the dumps are of different snapshots, or the columns are not {})",
+                                   atoms_path, len, rsum, columns.to_string()));
+    if (r_dist >= 0) {
+      const double dist = col(r_dist, "dist");
+      dist_mis = std::max(dist_mis, std::abs(dist - len));
+      if (!(std::abs(dist - len) <= len_tol))
+        throw InputError(contacts_path, ln, fmt::format("dist (column {})", r_dist + 1), w[static_cast<std::size_t>(r_dist)],
+                         fmt::format("differs from the distance {:.9g} of atoms {} in {} by more than {:.3g} "
+                                     "(wrong column roles? --contact-columns {})",
+                                     len, ids(), atoms_path, len_tol, columns.to_string()));
+    }
+    const auto agree = [](double u, double v) {
+      return std::abs(u - v) <= kDumpForceTolerance * std::max(std::abs(u), std::abs(v)) + 1e-300;
+    };
     // F_n on id1 is -fn n (repulsive fn > 0 pushes id1 away from id2).
-    const double fn = r_fn >= 0 ? col(r_fn, "fn") : -(col(r_fnx, "fnx") * nx + col(r_fny, "fny") * ny);
+    const double fn_vec = r_fnx >= 0 ? -(col(r_fnx, "fnx") * nx + col(r_fny, "fny") * ny) : kNaN;
+    const double fn = r_fn >= 0 ? col(r_fn, "fn") : fn_vec;
+    if (r_fn >= 0 && r_fnx >= 0 && !agree(fn, fn_vec))
+      throw InputError(contacts_path, ln, fmt::format("fn (column {})", r_fn + 1), w[static_cast<std::size_t>(r_fn)],
+                       fmt::format("disagrees with -(fnx, fny).n = {:.9g} (relative tolerance {:g}): "
+                                   "wrong column roles, or id1 and id2 swapped? (--contact-columns {})",
+                                   fn_vec, kDumpForceTolerance, columns.to_string()));
     double ft = 0.0;
     if (out.tangential) {
       const double fx = col(r_ftx, "ftx"), fy = col(r_fty, "fty");
       ft = fx * tx + fy * ty;  // the tangential force on id1 along t(id1 -> id2)
-      if (r_ftm >= 0) ftm_mis = std::max(ftm_mis, std::abs(std::hypot(fx, fy) - col(r_ftm, "ftmag")));
+      if (r_ftm >= 0) {
+        const double ftm = col(r_ftm, "ftmag");
+        ftm_mis = std::max(ftm_mis, std::abs(std::hypot(fx, fy) - ftm));
+        if (!agree(ftm, std::hypot(fx, fy)))
+          throw InputError(contacts_path, ln, fmt::format("ftmag (column {})", r_ftm + 1), w[static_cast<std::size_t>(r_ftm)],
+                           fmt::format("disagrees with |(ftx, fty)| = {:.9g} (relative tolerance {:g}): "
+                                       "wrong column roles? (--contact-columns {})",
+                                       std::hypot(fx, fy), kDumpForceTolerance, columns.to_string()));
+      }
     }
-    if (r_fnx >= 0) (void)col(r_fnx, "fnx");  // checked for NaN/Inf even when fn is given
-    if (r_fny >= 0) (void)col(r_fny, "fny");
     fn_sum += std::abs(fn);
     Contact ct;
     ct.i = std::min(ia, ib);
@@ -354,7 +434,7 @@ LammpsImport read_lammps_dumps(const std::string& atoms_path, const std::string&
   if (r_dist >= 0 && !rows.empty()) out.max_dist_mismatch = dist_mis;
   if (out.tangential && r_ftm >= 0 && fn_sum > 0.0)
     out.max_ftmag_mismatch = ftm_mis / (fn_sum / static_cast<double>(rows.size()));
-  validate_packing(p, contacts_path);
+  validate_packing(p, contacts_path, {.length_tolerance = len_tol});
   return out;
 }
 

@@ -13,6 +13,7 @@
 #include <functional>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <fmt/format.h>
@@ -205,6 +206,8 @@ class Reader {
     const H5T_class_t cls = H5Tget_class(type.get());
     if (cls != H5T_INTEGER && cls != H5T_FLOAT)
       throw InputError(path_, 0, field, "", "expected a numeric dataset");
+    if (std::is_integral_v<T> && cls != H5T_INTEGER)
+      throw InputError(path_, 0, field, "floating point", "expected an integer dataset (particle indices)");
     std::vector<T> v(n);
     if (n > 0 && H5Dread(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
       throw InputError(path_, 0, field, "", "dataset cannot be read (truncated or corrupt file?)");
@@ -441,7 +444,7 @@ StoredState RunReader::read_state(std::size_t k) const {
   const std::int64_t n = static_cast<std::int64_t>(p.x.size());
   for (std::size_t q = 0; q < nc; ++q) {
     for (auto [name, idx] : {std::pair{"i", ci[q]}, std::pair{"j", cj[q]}})
-      if (idx < 0 || idx >= n)
+      if (idx < 0 || idx > std::numeric_limits<std::int32_t>::max())  // the rest: validate_packing
         throw InputError(path_, 0, fmt::format("{}{}[{}]", cb, name, q), std::to_string(idx),
                          fmt::format("particle index out of range [0, {})", n));
     Contact& ct = p.contacts[q];
@@ -453,6 +456,8 @@ StoredState RunReader::read_state(std::size_t k) const {
       ct.branch_x = bx[q], ct.branch_y = by[q];
     }
   }
+  p.friction = r.attr_double(gid, "friction").value_or(kNaN);
+  validate_packing(p, path_ + ":" + base, {.check_branch = !bx.empty() && !by.empty()});
   if (bx.empty() || by.empty()) {
     // Derive branch vectors from positions (minimum image); the stored overlap is kept.
     for (auto& ct : p.contacts) {
@@ -460,7 +465,6 @@ StoredState RunReader::read_state(std::size_t k) const {
       ct.branch_x = d.x, ct.branch_y = d.y;
     }
   }
-  p.friction = r.attr_double(gid, "friction").value_or(kNaN);
 
   StateInfo& in = s.info;
   in.mean_overlap = r.required_attr(gid, "mean_overlap", base + "@mean_overlap");
@@ -490,7 +494,6 @@ StoredState RunReader::read_state(std::size_t k) const {
   for (const auto& name : names)
     if (!known.count(name))
       if (auto v = r.attr_double(gid, name)) in.extra[name] = *v;
-  validate_packing(p, path_ + ":" + base);
   return s;
 }
 

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "helpers.hpp"
@@ -18,33 +19,45 @@ using namespace jamkit::core;
 
 namespace {
 
-// A packing with arbitrary (not physical) but bit-pattern-rich values.
+// A packing with bit-pattern-rich values whose contacts are touching pairs of the positions (the
+// reader checks that, core::validate_packing): disks of radius ~1 on a jittered square lattice
+// of spacing 1.9, each touching its right and upper neighbours; the first nc of those pairs.
 Packing random_packing(std::uint64_t seed, int n, int nc) {
   std::mt19937_64 rng(seed);
   auto u = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  int cols = 1;
+  while (cols * cols < n) ++cols;
+  while (n % cols != 0) ++cols;  // a full lattice: rows * cols = n
+  const int rows = n / cols;
+  const double a = 1.9;
   Packing p;
-  p.box = {10.0 + u(), 12.0 + u()};
+  p.box = {cols * a, rows * a};
   for (int k = 0; k < n; ++k) {
-    p.x.push_back(u() * p.box.lx);
-    p.y.push_back(u() * p.box.ly);
-    p.radius.push_back(0.8 + 0.4 * u());
+    p.x.push_back(Box::wrap((k % cols + 0.5) * a + 0.01 * (u() - 0.5), p.box.lx));
+    p.y.push_back(Box::wrap((k / cols + 0.5) * a + 0.01 * (u() - 0.5), p.box.ly));
+    p.radius.push_back(1.0 + 0.01 * u());
     p.angle.push_back(u() * 6.28);
     p.vx.push_back(u() - 0.5);
     p.vy.push_back(u() - 0.5);
     p.omega.push_back(u() - 0.5);
   }
-  for (int k = 0; k < nc; ++k) {
-    Contact c;
-    c.i = static_cast<std::int32_t>(rng() % static_cast<unsigned>(n - 1));
-    c.j = c.i + 1 + static_cast<std::int32_t>(rng() % static_cast<unsigned>(n - 1 - c.i));
-    c.fn = u() * 1e-3;
-    c.ft = (u() - 0.5) * 1e-3;
-    c.overlap = u() * 1e-3;
-    c.branch_x = u();
-    c.branch_y = -u();
-    c.spring = (u() - 0.5) * 1e-3;
-    p.contacts.push_back(c);
+  std::set<std::pair<int, int>> pairs;
+  for (int k = 0; k < n && static_cast<int>(p.contacts.size()) < nc; ++k) {
+    const int right = k / cols * cols + (k % cols + 1) % cols, up = (k + cols) % n;
+    for (int m : {right, up}) {
+      if (static_cast<int>(p.contacts.size()) == nc || m == k) continue;
+      if (!pairs.insert({std::min(k, m), std::max(k, m)}).second) continue;  // 2 rows or columns
+      Contact c;
+      c.i = std::min(k, m);
+      c.j = std::max(k, m);
+      c.fn = u() * 1e-3;
+      c.ft = (u() - 0.5) * 1e-3;
+      c.spring = (u() - 0.5) * 1e-3;
+      p.contacts.push_back(c);
+    }
   }
+  REQUIRE(static_cast<int>(p.contacts.size()) == nc);
+  p.update_contact_geometry();  // overlap and branch vector from the positions
   p.friction = 0.5;
   return p;
 }
@@ -271,7 +284,7 @@ TEST_CASE("named arrays go into a group of a run file without disturbing its sta
   test::TempDir dir;
   const std::string path = dir.file("run.h5");
   auto w = RunWriter::create(path, "scene", Provenance::current(1));
-  w.append_state(random_packing(1, 10, 12), some_info(0));
+  w.append_state(random_packing(1, 12, 12), some_info(0));
   NamedArrays a;
   a.columns["edges"] = {0.0, 0.5, 1.0};
   a.columns["counts"] = {3.0, 4.0};

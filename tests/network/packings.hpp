@@ -72,7 +72,12 @@ inline core::Packing disordered_packing(int cols, int rows, double mu, std::uint
     p.y[k] = core::Box::wrap(p.y[k] + 0.05 * (uniform() - 0.5), p.box.ly);
     p.radius[k] = 1.0 + 0.02 * (uniform() - 0.5);
   }
-  add_geometric_contacts(p, 0.15);
+  // Shrunk by 0.93 so that every neighbour pair overlaps (by 0.05 to 0.21) and no other pair
+  // does: the contacts are touching pairs of the positions, as every reader requires
+  // (docs/run-file.md, "What a reader accepts").
+  for (std::size_t k = 0; k < p.size(); ++k) p.x[k] *= 0.93, p.y[k] *= 0.93;
+  p.box.lx *= 0.93, p.box.ly *= 0.93;
+  add_geometric_contacts(p);
   for (auto& c : p.contacts) {
     c.fn = -std::log(1.0 - 0.999 * uniform());
     const double u = uniform();

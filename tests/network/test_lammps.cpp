@@ -73,7 +73,7 @@ TEST_CASE("LAMMPS import: minimum image across the boundary and unsorted ids", "
   // Atom 7 at x = 9.5 and atom 3 at x = 0.4: 0.9 apart through the boundary. Ids sort to
   // index 0 = atom 3, index 1 = atom 7; n from atom 3 to atom 7 is -x.
   const Files f(atom_dump("7 1 9.5 5 0.5\n3 1 0.4 5 0.5\n"),
-                contact_dump("7 3 0.9 0.1 0.1 0 0 0 0\n"));
+                contact_dump("7 3 0.9 0.1 -0.1 0 0 0 0\n"));  // -fn n on atom 7, n = +x
   const auto m = f.read();
   CHECK(m.ids == std::vector<std::int64_t>{3, 7});
   const auto& c = m.packing.contacts[0];

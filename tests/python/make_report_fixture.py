@@ -14,7 +14,8 @@ Forces are random, drawn so that the fits are known in advance:
   * |ft| is sampled from the truncated Gaussian P(f~t) ~ exp(-(f~t/w_t - b_t)^2) with w_t set by
     unit mean, then capped at mu fn (capped contacts are the fully mobilized ones, eta = 1);
     the sign is random.
-  * overlap = fn / kn with kn = 1 (linear law); the lattice geometry is not the overlap source.
+  * the overlap is the lattice's, 2 - |d_ij| (a reader checks it against the positions); the
+    spacing 2 - <xi_n> makes <xi_n> = <fn> (kn = 1), the forces are not those of the overlaps.
 The analysis quantities (moments, R_f, Pearson, z, histograms) are computed here with numpy
 from exactly the arrays written to run.h5, so the report can be checked against them; they
 agree with `jamkit analyze` on these runs (null/0 conventions included).
@@ -152,7 +153,10 @@ def main():
                 ft = aft * rng.choice([-1.0, 1.0], nc)
             else:
                 ft = np.zeros(nc)
-            overlap = fn.copy()
+            dx, dy = x[cj] - x[ci], y[cj] - y[ci]
+            dx -= lx * np.round(dx / lx)
+            dy -= ly * np.round(dy / ly)
+            overlap = 2.0 - np.hypot(dx, dy)
             g = f.create_group(f"states/{k}")
             g["x"], g["y"] = x, y
             g["radius"] = np.full(n, 1.0 if jammed else 0.8)  # unjammed: gaps between disks

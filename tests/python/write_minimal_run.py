@@ -1,7 +1,10 @@
 """Writes a run file the way a user's own h5py script might: only the names fixed in SPEC.md,
 float32 forces, no branch vectors, no provenance. An optional flaw makes it malformed.
 
-usage: write_minimal_run.py OUT.h5 [no_radius|short_fn|bad_index|bad_name|nan_x|no_lx]
+usage: write_minimal_run.py OUT.h5 [FLAW]
+  shape flaws:   no_radius short_fn bad_index bad_name nan_x no_lx short_x float_index
+  meaning flaws: dup_contact far_contact negative_overlap bad_overlap x_outside tiny_lx
+                 neg_friction bad_branch
 """
 import sys
 
@@ -13,20 +16,32 @@ flaw = sys.argv[2] if len(sys.argv) > 2 else ""
 with h5py.File(out, "w") as f:
     f.attrs["scene"] = "# made by hand\n"
     g = f.create_group("states/zero" if flaw == "bad_name" else "states/0")
-    x = np.array([np.nan if flaw == "nan_x" else 2.0, 9.5, 0.5])
-    g["x"] = x
+    # Disks 0 (x = 8, r = 1) and 1 (x = 9.5, r = 0.52) overlap by 0.02; disks 1 and 2 (x = 0.5)
+    # touch across the boundary, overlap 0.04.
+    x = [np.nan if flaw == "nan_x" else 2.0 if flaw == "far_contact" else 8.0, 9.5,
+         10.5 if flaw == "x_outside" else 0.5]
+    g["x"] = np.array(x[:2] if flaw == "short_x" else x)
     g["y"] = np.array([5.0, 5.0, 5.0])
     if flaw != "no_radius":
         g["radius"] = np.array([1.0, 0.52, 0.52])
     g["angle"] = np.zeros(3)
     c = g.create_group("contacts")
-    c["i"] = np.array([0, 1], dtype=np.int32)
-    c["j"] = np.array([1, 5 if flaw == "bad_index" else 2], dtype=np.int64)
-    c["fn"] = np.array([0.5] if flaw == "short_fn" else [0.5, 0.04], dtype=np.float32)
-    c["ft"] = np.array([0.0, 0.01])
-    c["overlap"] = np.array([0.5, 0.04])
+    dup = flaw == "dup_contact"
+    c["i"] = np.array([0.0, 1.0] if flaw == "float_index" else [0, 1, 0] if dup else [0, 1],
+                      dtype=np.float64 if flaw == "float_index" else np.int32)
+    c["j"] = np.array([1, 5 if flaw == "bad_index" else 2] + ([1] if dup else []), dtype=np.int64)
+    c["fn"] = np.array([0.5] if flaw == "short_fn" else [0.5, 0.04] + ([0.5] if dup else []),
+                       dtype=np.float32)
+    c["ft"] = np.array([0.0, 0.01] + ([0.0] if dup else []))
+    ov0 = -0.02 if flaw == "negative_overlap" else 0.05 if flaw == "bad_overlap" else 0.02
+    c["overlap"] = np.array([ov0, 0.04] + ([0.02] if dup else []))
+    if flaw == "bad_branch":
+        c["branch_x"] = np.array([1.5, -9.0])
+        c["branch_y"] = np.array([0.0, 0.0])
+    if flaw == "neg_friction":
+        g.attrs["friction"] = -0.5
     if flaw != "no_lx":
-        g.attrs["Lx"] = 10.0
+        g.attrs["Lx"] = 1e-3 if flaw == "tiny_lx" else 10.0
     g.attrs["Ly"] = 10.0
     g.attrs["mean_overlap"] = 0.27
     g.attrs["packing_fraction"] = 0.05

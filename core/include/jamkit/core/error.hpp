@@ -8,6 +8,7 @@
 //
 //   throw InputError("run.toml", 12, "contact.friction", "-0.1", "must be >= 0");
 //   // what(): run.toml:12: contact.friction = -0.1: must be >= 0
+// File, field and value longer than 120 characters are cut in what() (first 80, "…", length).
 #pragma once
 
 #include <stdexcept>

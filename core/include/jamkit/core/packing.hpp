@@ -83,9 +83,29 @@ struct Packing {
   void canonicalize_contacts();
 };
 
-// Checks a packing for what analysis needs: equal array sizes, finite values, radii > 0,
-// a positive box, contact indices in range with i < j and i != j, finite contact values.
+// The semantic check every reader runs (run files, LAMMPS dumps, LAMMPS data files; rules in
+// docs/run-file.md, "What a reader accepts"): a positive finite box; x, y, radius (and the
+// optional arrays) of one length, finite; radii > 0; positions in [0, L) up to
+// kPositionSlack * max(Lx, Ly); friction NaN (unknown) or finite >= 0; contact indices in range,
+// i != j, each pair listed once; every contact a touching pair of the positions: r_i + r_j below
+// half the box (the minimum image is unique), r_i + r_j - |d_ij| >= -tol, and (check_overlap)
+// the stored overlap >= -tol and within tol of r_i + r_j - |d_ij|, (check_branch) the stored
+// branch vector within tol of the minimum image x_j - x_i; tol = contact_length_tolerance().
 // Throws InputError naming `source` (a file name) and the offending field, index and value.
-void validate_packing(const Packing& p, const std::string& source);
+inline constexpr double kPositionSlack = 1e-9;        // of max(Lx, Ly)
+inline constexpr double kContactRelTolerance = 1e-9;  // of r_i + r_j
+
+struct ValidateOptions {
+  bool check_overlap = true;       // the stored overlap against the positions
+  bool check_branch = true;        // the stored branch vector against the positions
+  double length_tolerance = -1.0;  // < 0: contact_length_tolerance(box, r_i + r_j)
+};
+
+double position_slack(const Box& box);  // kPositionSlack * max(Lx, Ly)
+// kContactRelTolerance * (r_i + r_j) + 1e-12 * max(Lx, Ly): far above the rounding of a
+// float64 writer (|x| * 1e-16), far below a physical overlap (>= 1e-7 of r_i + r_j in practice).
+double contact_length_tolerance(const Box& box, double radius_sum);
+
+void validate_packing(const Packing& p, const std::string& source, const ValidateOptions& opt = {});
 
 }  // namespace jamkit::core
