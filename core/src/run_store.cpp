@@ -22,6 +22,7 @@
 #include <regex>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <fmt/format.h>
@@ -449,6 +450,8 @@ class Reader {
     const H5T_class_t cls = H5Tget_class(type.get());
     if (cls != H5T_INTEGER && cls != H5T_FLOAT)
       throw InputError(path_, 0, field, "", "expected a numeric dataset");
+    if (std::is_integral_v<T> && cls != H5T_INTEGER)
+      throw InputError(path_, 0, field, "floating point", "expected an integer dataset (particle indices)");
     std::vector<T> v(n);
     if (n > 0 && H5Dread(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) {
       if (has_fletcher32(ds.get()))
@@ -785,7 +788,7 @@ StoredState RunReader::read_state(std::size_t k) const {
   const std::int64_t n = static_cast<std::int64_t>(p.x.size());
   for (std::size_t q = 0; q < nc; ++q) {
     for (auto [name, idx] : {std::pair{"i", ci[q]}, std::pair{"j", cj[q]}})
-      if (idx < 0 || idx >= n)
+      if (idx < 0 || idx > std::numeric_limits<std::int32_t>::max())  // the rest: validate_packing
         throw InputError(path_, 0, fmt::format("{}{}[{}]", cb, name, q), std::to_string(idx),
                          fmt::format("particle index out of range [0, {})", n));
     Contact& ct = p.contacts[q];
@@ -797,6 +800,8 @@ StoredState RunReader::read_state(std::size_t k) const {
       ct.branch_x = bx[q], ct.branch_y = by[q];
     }
   }
+  p.friction = r.attr_double(gid, "friction").value_or(kNaN);
+  validate_packing(p, path_ + ":" + base, {.check_branch = !bx.empty() && !by.empty()});
   if (bx.empty() || by.empty()) {
     // Derive branch vectors from positions (minimum image); the stored overlap is kept.
     for (auto& ct : p.contacts) {
@@ -804,10 +809,9 @@ StoredState RunReader::read_state(std::size_t k) const {
       ct.branch_x = d.x, ct.branch_y = d.y;
     }
   }
-  p.friction = r.attr_double(gid, "friction").value_or(kNaN);
+
 
   s.info = read_info(r, gid, base);
-  validate_packing(p, path_ + ":" + base);
   return s;
 }
 
