@@ -270,6 +270,14 @@ ordered_json rigidity_json(const core::Packing& p, double mu, const network::Rig
   return rigidity_json(network::analyze_rigidity(p, o));
 }
 
+network::RigidityOptions rigidity_options(const network::AnalysisOptions& opt) {
+  network::RigidityOptions o;
+  o.friction = opt.friction;
+  o.mobilized_threshold = opt.mobilized_threshold;
+  o.rattler_min_contacts = opt.rattler_min_contacts > 0 ? opt.rattler_min_contacts : -1;  // 0: the default rule
+  return o;
+}
+
 namespace {
 std::string cell(const ordered_json& j, const char* key, const char* spec) {
   const auto it = j.find(key);

@@ -52,6 +52,9 @@ std::string histogram_base(std::int64_t state);
 nlohmann::ordered_json rigidity_json(const network::RigidityReport& r);
 // network::analyze_rigidity of a packing at friction mu (opt's other settings), as rigidity_json.
 nlohmann::ordered_json rigidity_json(const core::Packing& p, double mu, const network::RigidityOptions& opt = {});
+// The rigidity options that describe the same network as the analysis options: its rattler
+// rule and mobilization threshold (the rank settings are RigidityOptions' defaults).
+network::RigidityOptions rigidity_options(const network::AnalysisOptions& opt);
 // One line of it for the terminal ("" when the state JSON has no "rigidity").
 std::string rigidity_text(const nlohmann::ordered_json& state);
 

@@ -66,7 +66,7 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
     opt.friction = resolve_friction(a.in.mu, imp.packing, "", source);
     const auto r = network::analyze(imp.packing, opt);
     auto j = state_json(r, source, -1);
-    if (a.rigidity) j["rigidity"] = rigidity_json(imp.packing, opt.friction);
+    if (a.rigidity) j["rigidity"] = rigidity_json(imp.packing, opt.friction, rigidity_options(opt));
     j["lammps_atoms"] = a.in.lammps_atoms;
     j["lammps_timestep"] = imp.timestep;
     j["lammps_contact_columns"] = columns.to_string();
@@ -89,7 +89,7 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
       const std::size_t k = a.in.state >= 0 ? static_cast<std::size_t>(a.in.state) : reader.n_states() - 1;
       states.push_back(k);  // read_state names the valid range when k is out of it
     }
-    const network::RigidityOptions rigidity;
+    const network::RigidityOptions rigidity = rigidity_options(a.opt);  // the analysis's network
     auto res = analyze_run(reader, states, a.opt, a.in.mu, !a.no_hist, g.verbosity(),
                            [&](std::size_t k, const network::AnalysisReport& r) {
                              if (!quiet && !a.all)

@@ -5,11 +5,11 @@
 //   jamkit indeterminacy run.h5 --state 3 --contacts 100
 //   jamkit indeterminacy --lammps-atoms atoms.dump --lammps-contacts contacts.dump --mu 0.5 --contacts 3
 #include <cmath>
-#include <fstream>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "analysis_output.hpp"
 #include "commands.hpp"
 #include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
@@ -40,6 +40,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     std::string factor = "supernodal";
     int threads = 0;
     bool warm_start = false;
+    int rattler_min_contacts = 0;  // 0: the default rule for mu
   };
   auto o = std::make_shared<Opts>();
   add_packing_input_options(*cmd, o->in);
@@ -53,6 +54,10 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--tol", o->tol, "LP tolerance in units of <fn> (default: ipm 1e-6, ipopt 1e-7)");
   cmd->add_flag("--warm-start", o->warm_start, "Ipopt: start each LP from the previous solution (default: from the observed state)");
   cmd->add_option("--json", o->json, "Write the full report, one entry per contact, as JSON");
+  cmd->add_option("--rattler-min-contacts", o->rattler_min_contacts,
+                  "Rattler: fewer than this many force-bearing contacts (0 = 2 frictional, 3 frictionless)")
+      ->check(CLI::Range(0, 64))
+      ->capture_default_str();
   return [o, &g] {
     o->in.validate();
     const PackingInput s = read_packing_input(o->in);
@@ -60,6 +65,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     opt.contacts = o->contacts;
     opt.seed = o->seed;
     opt.friction = o->in.mu;
+    opt.rattler_min_contacts = o->rattler_min_contacts > 0 ? o->rattler_min_contacts : -1;
     try {
       opt.range_solver = network::parse_range_solver(o->solver);
     } catch (const core::InputError& e) {
@@ -151,7 +157,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
           {"ranges_s", number(r.ranges_s)}, {"mean_range_s", number(r.mean_range_s)}, {"total_s", number(r.total_s)},
           {"total_iterations", r.total_iterations}, {"ranges", ranges}};
       j.update(input_json(s));  // source, state, and the LAMMPS dump names
-      std::ofstream(o->json) << j.dump(2) << "\n";
+      write_text_file(o->json, j.dump(2) + "\n", "--json");
     }
     if (r.n_failed > 0) {
       fmt::print(stderr, "jamkit indeterminacy: {} of {} ranges not solved{}\n", r.n_failed, r.n_sampled,

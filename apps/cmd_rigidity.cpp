@@ -4,11 +4,11 @@
 //   jamkit rigidity run.h5 --state 3 --json r.json
 //   jamkit rigidity --lammps-atoms atoms.dump --lammps-contacts contacts.dump --mu 0.5
 #include <cmath>
-#include <fstream>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "analysis_output.hpp"
 #include "commands.hpp"
 #include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
@@ -37,12 +37,17 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     PackingInputArgs in;  // run file + --state, or LAMMPS dumps; --mu
     std::string json, backend = "sparse_qr";
     double rank_tol = -1.0, mobilized = 0.99;
+    int rattler_min_contacts = 0;  // 0: the default rule for mu
   };
   auto o = std::make_shared<Opts>();
   add_packing_input_options(*cmd, o->in);
   cmd->add_option("--json", o->json, "Write the full report as JSON to this file");
   cmd->add_option("--rank-tol", o->rank_tol, "Absolute rank tolerance (default: the backend's)");
-  cmd->add_option("--mobilized", o->mobilized, "eta above which a contact is fully mobilized");
+  cmd->add_option("--mobilized,--mobilized-threshold", o->mobilized, "eta above which a contact is fully mobilized");
+  cmd->add_option("--rattler-min-contacts", o->rattler_min_contacts,
+                  "Rattler: fewer than this many force-bearing contacts (0 = 2 frictional, 3 frictionless)")
+      ->check(CLI::Range(0, 64))
+      ->capture_default_str();
   cmd->add_option("--backend", o->backend, "Rank backend: sparse_qr or dense_svd (small systems)")
       ->check(CLI::IsMember({"sparse_qr", "dense_svd"}));
   return [o, &g] {
@@ -51,6 +56,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     network::RigidityOptions opt;
     opt.friction = o->in.mu;
     opt.mobilized_threshold = o->mobilized;
+    opt.rattler_min_contacts = o->rattler_min_contacts > 0 ? o->rattler_min_contacts : -1;
     opt.rank.tolerance = o->rank_tol;
     opt.rank.backend = o->backend == "dense_svd" ? solvers::RankBackend::dense_svd : solvers::RankBackend::sparse_qr;
     try {
@@ -88,7 +94,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
                           {"frictional", to_json(r.frictional)}, {"frictionless", to_json(r.frictionless)},
                           {"mobilized", to_json(r.mobilized)}};
       j.update(input_json(s));  // source, state, and the LAMMPS dump names
-      std::ofstream(o->json) << j.dump(2) << "\n";
+      write_text_file(o->json, j.dump(2) + "\n", "--json");
     }
     for (const auto* v : {&r.frictional, &r.frictionless})
       if (!v->computed || v->termination != "ok") {

@@ -12,6 +12,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "jamkit/core/error.hpp"
+
 namespace jamkit::solvers {
 
 namespace {
@@ -213,7 +215,7 @@ std::string to_string(Termination t) {
 
 void LeastSquaresOptions::validate() const {
   auto bad = [](const std::string& field, double v, const std::string& rule) {
-    throw std::invalid_argument("least_squares." + field + " = " + std::to_string(v) + ": " + rule);
+    throw core::InputError("least squares options", 0, "least_squares." + field, core::format_value(v), rule);
   };
   if (max_iterations < 1) bad("max_iterations", max_iterations, "must be >= 1");
   if (!(xtol > 0.0 && xtol < 1.0)) bad("xtol", xtol, "must be in (0, 1)");

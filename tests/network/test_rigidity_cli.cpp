@@ -148,6 +148,53 @@ TEST_CASE("jamkit analyze --rigidity on the LAMMPS fixture equals jamkit rigidit
   CHECK(g["frictionless_rank"] == j["frictionless"]["rank"]);
 }
 
+TEST_CASE("jamkit analyze --rigidity uses the analysis's rattler rule: one network per JSON", "[cli]") {
+  // Was: the rigidity part of `analyze --rigidity` ignored --rattler-min-contacts (default
+  // RigidityOptions), so one JSON mixed two networks. Rule 3 removes more disks than rule 2 here.
+  test::TempDir dir;
+  const std::string opt = " --mu 0.5 --rattler-min-contacts 3 --mobilized-threshold 0.9";
+  const auto a = test::run_jamkit("analyze" + kLammps + opt + " --rigidity --no-fits --json " + dir.file("a.json"));
+  const auto r = test::run_jamkit("rigidity" + kLammps + opt + " --json " + dir.file("r.json"));
+  const auto d = test::run_jamkit("rigidity" + kLammps + " --mu 0.5 --json " + dir.file("d.json"));
+  INFO(a.output << r.output << d.output);
+  REQUIRE(a.exit_code == 0);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(d.exit_code == 0);
+  const auto s = nlohmann::json::parse(test::read_text(dir.file("a.json")));
+  const auto j = nlohmann::json::parse(test::read_text(dir.file("r.json")));
+  const auto def = nlohmann::json::parse(test::read_text(dir.file("d.json")));
+  REQUIRE(j["n_nonrattlers"].get<int>() < def["n_nonrattlers"].get<int>());  // the option matters here
+  CHECK(j["rattler_rule"] == s["rattler_rule"]);
+  CHECK(j["n_nonrattlers"] == s["n_nonrattlers"]);
+  CHECK(j["n_contacts"] == s["n_contacts"]);
+  CHECK(j["n_mobilized"] == s["n_mobilized"]);
+  const auto& g = s["rigidity"];
+  CHECK(g["rattler_rule"] == s["rattler_rule"]);
+  CHECK(g["n_nonrattlers"] == s["n_nonrattlers"]);
+  CHECK(g["n_contacts"] == s["n_contacts"]);
+  CHECK(g["rank"] == j["frictional"]["rank"]);
+  CHECK(g["indeterminacy"] == j["frictional"]["indeterminacy"]);
+  CHECK(g["floppy_modes"] == j["frictional"]["floppy_modes"]);
+  CHECK(g["frictionless_rank"] == j["frictionless"]["rank"]);
+  CHECK(g["frictionless_indeterminacy"] == j["frictionless"]["indeterminacy"]);
+}
+
+TEST_CASE("jamkit rigidity and indeterminacy: a --json path that cannot be written is bad input naming it", "[cli]") {
+  // Was: the unchecked write wrote nothing and the command exited 0.
+  test::TempDir dir;
+  const std::string missing = dir.file("no/such/folder/out.json");
+  for (const std::string cmd : {"rigidity", "indeterminacy"}) {
+    for (const std::string& path : {missing, dir.path().string()}) {  // a missing folder; a folder itself
+      const std::string extra = cmd == "indeterminacy" ? " --contacts 1" : "";
+      const auto r = test::run_jamkit(cmd + kLammps + " --mu 0.5" + extra + " --json " + path);
+      INFO(cmd << " " << path << ": " << r.output);
+      CHECK(r.exit_code == 2);
+      CHECK_THAT(r.output, Catch::Contains(path));
+      CHECK_THAT(r.output, Catch::Contains("--json"));
+    }
+  }
+}
+
 TEST_CASE("jamkit rigidity reads the LAMMPS fixture", "[cli]") {
   test::TempDir dir;
   const auto r = test::run_jamkit("rigidity" + kLammps + " --mu 0.5 --json " + dir.file("r.json"));

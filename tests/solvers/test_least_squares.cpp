@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "jamkit/core/error.hpp"
 #include "jamkit/solvers/least_squares.hpp"
 
 using namespace jamkit;
@@ -168,7 +169,23 @@ TEST_CASE("failures are reported, never thrown", "[solvers][least_squares][unit]
   const std::vector<double> x7(7, 0.0);
   CHECK(solvers::solve_least_squares(few, x7, {}).termination == solvers::Termination::invalid_problem);
 
+}
+
+TEST_CASE("bad least-squares options are bad input (core::InputError, exit 2), naming field and value", "[solvers][least_squares][unit]") {
+  // Was std::invalid_argument, which the command reports as an internal error (exit 1).
   solvers::LeastSquaresOptions o;
   o.xtol = 0.0;
-  CHECK_THROWS_AS(o.validate(), std::invalid_argument);
+  CHECK_THROWS_AS(o.validate(), core::InputError);
+  o = {};
+  o.max_iterations = 0;
+  try {
+    o.validate();
+    FAIL("max_iterations = 0 accepted");
+  } catch (const core::InputError& e) {
+    CHECK(e.field() == "least_squares.max_iterations");
+    CHECK(e.value() == "0");
+  }
+  const Line line;
+  const std::vector<double> x0 = {0.0, 0.0};
+  CHECK_THROWS_AS(solvers::solve_least_squares(line.problem(true), x0, o), core::InputError);
 }

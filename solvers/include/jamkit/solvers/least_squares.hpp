@@ -69,7 +69,7 @@ struct LeastSquaresOptions {
   double gtol = 1e-12;  // stop when the scaled gradient <= gtol; smaller: more iterations
   double rank_tolerance = 1e-11;  // relative singular value below which a direction is undetermined
   TrustRegionStep step = TrustRegionStep::levenberg_marquardt;
-  void validate() const;  // throws core-independent std::invalid_argument naming field and value
+  void validate() const;  // throws core::InputError naming the field and its value (bad input: exit 2)
 };
 
 enum class Termination {
