@@ -1,5 +1,5 @@
 // jamkit — one command for generating jammed packings and analysing contact networks.
-// Exit codes (STYLE.md 10): 0 success, 2 bad arguments or input, 3 ran but did not converge,
+// Exit codes (ARCHITECTURE.md, Errors): 0 success, 2 bad arguments or input, 3 ran but did not converge,
 // 1 internal error; every non-zero exit prints one line saying why.
 #include <cstdio>
 #include <exception>

@@ -105,12 +105,12 @@ def fit_of(s, key):
 
 
 def fit_fn_density(x, f):
-    """SPEC.md Fits: P(f~n) = (1/N) f~n^nu exp(-|(f~n - b)/w|^delta)."""
+    """docs/fits.md: P(f~n) = (1/N) f~n^nu exp(-|(f~n - b)/w|^delta)."""
     return x ** num(f["nu"]) * np.exp(-np.abs((x - num(f["b"])) / num(f["w"])) ** num(f["delta"])) / num(f["N"])
 
 
 def fit_ft_density(x, f):
-    """SPEC.md Fits: P(f~t) = (1/N) exp(-(f~t/w - b)^2)."""
+    """docs/fits.md: P(f~t) = (1/N) exp(-(f~t/w - b)^2)."""
     return np.exp(-(x / num(f["w"]) - num(f["b"])) ** 2) / num(f["N"])
 
 
@@ -794,7 +794,7 @@ COLUMNS = [  # (key in the analysis JSON, column header of report.md, format)
     ("fit_fn.b", "bn", "{:.3f}"), ("fit_fn.w", "wn", "{:.3f}"), ("fit_fn.nu", "νn", "{:.3f}"),
     ("fit_ft.b", "bt", "{:.3f}"),
 ]
-# How good the fits are (SPEC.md Fits): reduced chi^2, distance of the fitted P(f~n) from
+# How good the fits are (docs/fits.md): reduced chi^2, distance of the fitted P(f~n) from
 # normalization and unit mean, and the AIC of the exponential / Gaussian special cases minus the
 # free fit's (positive: the free delta is preferred).
 QUALITY_COLUMNS = [

@@ -89,7 +89,7 @@ NetLoads net_contact_loads(const Packing& p) {
     if (!(len > 0.0)) continue;  // coincident centres: no direction, no force to assign
     const double nx = d.x / len, ny = d.y / len;
     const double tx = -ny, ty = nx;  // t = z x n
-    // Force on i: -fn n + ft t; on j the opposite (SPEC.md, Data).
+    // Force on i: -fn n + ft t; on j the opposite (docs/run-file.md).
     const double fx = -c.fn * nx + c.ft * tx, fy = -c.fn * ny + c.ft * ty;
     l.force[c.i].x += fx, l.force[c.i].y += fy;
     l.force[c.j].x -= fx, l.force[c.j].y -= fy;
@@ -172,7 +172,7 @@ VtkStateFiles VtkSeriesWriter::add(std::size_t k, const Packing& p, double mean_
   for (std::size_t c = 0; c < nc; ++c) {
     const Contact& q = p.contacts[c];
     ci[c] = q.i, cj[c] = q.j, fn[c] = q.fn, ft[c] = q.ft, ov[c] = q.overlap;
-    // eta = |ft| / (mu fn) (SPEC.md, Observables); 0 for a contact without normal force.
+    // eta = |ft| / (mu fn) (docs/analysis.md); 0 for a contact without normal force.
     eta[c] = q.fn > 0.0 ? std::abs(q.ft) / (mu * q.fn) : 0.0;
     const Vec2 d = branch(p, q);
     ends[2 * c] = {p.x[q.i], p.y[q.i]};

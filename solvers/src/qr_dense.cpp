@@ -1,5 +1,5 @@
 // Dense Eigen backend: rank and null space from the SVD of a dense copy of A. The reference for
-// the sparse backend on small systems (STYLE.md 18); O(m n min(m, n)) time, O(m n) memory.
+// the sparse backend on small systems (every backend runs the same tests: ARCHITECTURE.md, solver backends); O(m n min(m, n)) time, O(m n) memory.
 #include <Eigen/Dense>
 
 #include <algorithm>

@@ -138,7 +138,7 @@ TEST_CASE("Packing -> HDF5 -> Packing round-trips bit for bit", "[unit]") {
   CHECK_FALSE(std::filesystem::exists(path + ".partial"));
 }
 
-TEST_CASE("a run file is readable by h5py with only the names of SPEC.md", "[unit]") {
+TEST_CASE("a run file is readable by h5py with only the required names of docs/run-file.md", "[unit]") {
   test::TempDir dir;
   const std::string path = dir.file("run.h5");
   auto w = RunWriter::create(path, "[system]\nn_particles = 20\n", Provenance::current(1));

@@ -1,4 +1,4 @@
-// SPEC.md's hard cases that concern the engine and were not covered elsewhere: strong
+// Hard cases that concern the engine and were not covered elsewhere: strong
 // polydispersity (neighbour lists against an all-pairs search written here), an unreachable
 // initial packing fraction (a clear error, not a hang) and a very large friction coefficient
 // through the whole protocol.
@@ -115,7 +115,7 @@ initial_packing_fraction = {}
   CHECK(brute_force_overlaps(p).empty());
 }
 
-// Residuals recomputed from stored elastic forces (SPEC.md sign convention: force on i is
+// Residuals recomputed from stored elastic forces (docs/run-file.md sign convention: force on i is
 // -fn n + ft t, t = (-n_y, n_x); torque r ft on both disks, so |tau_i| / r_i = |sum ft|),
 // relative to <fn>; and the largest mobilization |ft| / (mu fn).
 namespace {

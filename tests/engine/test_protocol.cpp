@@ -38,7 +38,7 @@ relaxer = "{}"
 }
 
 // Relaxation residual recomputed independently from a stored packing: sums of the stored
-// (elastic) contact forces per disk, in the sign convention of SPEC.md.
+// (elastic) contact forces per disk, in the sign convention of docs/run-file.md.
 std::pair<double, double> residuals(const core::Packing& p) {
   std::vector<double> fx(p.size(), 0.0), fy(p.size(), 0.0), tq(p.size(), 0.0);
   double fn_sum = 0.0;

@@ -5,7 +5,7 @@ usage: check_report.py REPORT_DIR FIXTURE_DIR MODE [COMPARE_JSON] [--chosen K,K,
 MODE is the fixture's (full, one_state, unjammed, frictionless). Every array the report says it
 drew (figure_data.json) is compared with the analysis input (analysis.json, analysis.h5) or
 recomputed here from the run file (force-chain picture); the fit curves are recomputed from the
-fit parameters with SPEC.md's formulas. Exits non-zero with a message on the first mismatch.
+fit parameters with docs/fits.md's formulas. Exits non-zero with a message on the first mismatch.
 """
 import argparse
 import csv
@@ -67,7 +67,7 @@ def series_equal(entry, key, sub=None, err=None):
         close(entry["error"], [s[sub][err] for s in rows], f"{key} error")
 
 
-def p_fn(x, f):  # SPEC.md Fits, written out independently of the report script
+def p_fn(x, f):  # docs/fits.md, written out independently of the report script
     return np.power(x, f["nu"]) * np.exp(-np.abs((x - f["b"]) / f["w"]) ** f["delta"]) / f["N"]
 
 

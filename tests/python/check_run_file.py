@@ -1,4 +1,4 @@
-"""Reads a jamkit run file with h5py using only the names fixed in SPEC.md (Data).
+"""Reads a jamkit run file with h5py using only the required names of docs/run-file.md.
 
 usage: check_run_file.py RUN.h5 N_STATES N_PARTICLES NC_0 [NC_1 ...]
 Exits non-zero with a message if anything is missing or inconsistent.

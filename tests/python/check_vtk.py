@@ -5,7 +5,7 @@ usage: check_vtk.py VTK_DIR RUN.h5 MU
 Parses every file with xml.etree (well-formed XML), checks the piece counts against the run
 (disks, contacts), that every DataArray holds count x components values, that the values are
 the run's (radius, fn, ft, overlap, i, j), recomputes the net force and torque of every disk
-and eta = |ft|/(mu fn) here with numpy (SPEC.md sign convention), and that states.pvd lists
+and eta = |ft|/(mu fn) here with numpy (docs/run-file.md sign convention), and that states.pvd lists
 both files of every state with increasing timesteps. MU = 0 means no eta array is expected.
 """
 import os

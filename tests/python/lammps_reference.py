@@ -1,7 +1,7 @@
 """Independent analysis of a LAMMPS atom dump + contact local dump (layout of
 bench/lammps/in.compress: id1 id2 dist Fn Fnx Fny Ftx Fty |Ft|), written with numpy only,
 to check `jamkit analyze --lammps-*` (tests/network/test_analyze_cli.cpp). Definitions of
-SPEC.md (Observables). Prints a JSON object with the contract's keys.
+docs/analysis.md. Prints a JSON object with the contract's keys.
 
 usage: lammps_reference.py ATOMS CONTACTS MU
 """

@@ -2,7 +2,7 @@
 
 usage: make_report_fixture.py OUTDIR [full|one_state|unjammed|frictionless] [--seed S]
 
-Writes OUTDIR/run.h5 (only the names SPEC.md fixes), OUTDIR/analysis.json (the `--all` form of
+Writes OUTDIR/run.h5 (only the required names of docs/run-file.md), OUTDIR/analysis.json (the `--all` form of
 docs/analysis-output.md) and OUTDIR/analysis.h5 (histograms under /analysis/states/<k>/).
 
 The packing is a triangular lattice of unit disks in a periodic box, shifted so that disks and

@@ -1,4 +1,4 @@
-"""Writes a run file the way a user's own h5py script might: only the names fixed in SPEC.md,
+"""Writes a run file the way a user's own h5py script might: only the required names of docs/run-file.md,
 float32 forces, no branch vectors, no provenance. An optional flaw makes it malformed.
 
 usage: write_minimal_run.py OUT.h5 [no_radius|short_fn|bad_index|bad_name|nan_x|no_lx]

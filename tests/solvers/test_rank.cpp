@@ -1,4 +1,4 @@
-// Rank backends: every test body runs over both backends (STYLE.md 18), and the dense SVD
+// Rank backends: every test body runs over both backends (ARCHITECTURE.md, solver backends), and the dense SVD
 // checks the sparse QR on random matrices.
 #include <catch2/catch.hpp>
 

@@ -1,6 +1,6 @@
 // jamkit::core errors and exit codes.
 //
-// Three kinds of failure, never mixed (STYLE.md 9):
+// Three kinds of failure, never mixed (ARCHITECTURE.md, Errors):
 //   * broken programmer contracts  -> assert / JAMKIT_ASSERT
 //   * bad user input (files, flags, scene values) -> InputError, thrown at the boundary,
 //     naming file, line, field and value
@@ -15,7 +15,7 @@
 
 namespace jamkit::core {
 
-// Exit codes of the jamkit command (STYLE.md 10).
+// Exit codes of the jamkit command (ARCHITECTURE.md, Errors; docs/rigidity.md, exit codes).
 enum class ExitCode : int {
   success = 0,
   internal_error = 1,

@@ -8,7 +8,7 @@
 // (id type diameter density x y z [ix iy iz]) and an optional "Velocities" section
 // (id vx vy vz wx wy wz: omega about z is wz). Particles are ordered by atom id; positions
 // are shifted so that the box is [0, Lx) x [0, Ly) and wrapped. The density column is ignored:
-// jamkit's masses are m = r^2 (SPEC.md, Units). Bad input raises InputError (file, line).
+// jamkit's masses are m = r^2 (docs/run-file.md, Units). Bad input raises InputError (file, line).
 #pragma once
 
 #include <string>

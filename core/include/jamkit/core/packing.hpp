@@ -2,13 +2,13 @@
 //
 // The engine produces Packings, the network module consumes them, the run store reads and
 // writes them. It is a plain value (no behaviour beyond geometry helpers), in the units of
-// SPEC.md: mean radius 1, force kn*rbar, mass m_i = r_i^2 (areal density 1/pi).
+// docs/run-file.md (Units): mean radius 1, force kn*rbar, mass m_i = r_i^2 (areal density 1/pi).
 //
 //   core::Packing p;  p.box = {10.0, 10.0};
 //   p.x = {...}; p.y = {...}; p.radius = {...}; p.angle.assign(p.x.size(), 0.0);
 //   p.contacts.push_back({.i = 0, .j = 1, .fn = 1e-3, .ft = 0.0, .overlap = 1e-3});
 //
-// Sign conventions (SPEC.md, Data): for a contact (i, j) with i < j, n is the unit vector from
+// Sign conventions (docs/run-file.md): for a contact (i, j) with i < j, n is the unit vector from
 // i to j (minimum image), t = z x n. fn > 0 is repulsive. The force on i is -fn n + ft t, the
 // force on j its opposite; the torque of the contact on each disk is r * ft (lever arm = its
 // own radius), i.e. tau_i = r_i ft and tau_j = r_j ft with the same sign.
@@ -23,7 +23,7 @@
 
 namespace jamkit::core {
 
-inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();  // the one NaN constant
 
 struct Vec2 {
   double x = 0.0;

@@ -1,6 +1,6 @@
 // jamkit::core run store — one HDF5 file per run (schema: docs/run-file.md).
 //
-// Hides HDF5 entirely: no HDF5 type appears here. The names fixed by SPEC.md (Data) are the
+// Hides HDF5 entirely: no HDF5 type appears here. The required names of docs/run-file.md are the
 // only ones a reader requires, so a file written by a user's own h5py script can be analysed:
 //   /            attribute `scene` (the scene text)
 //   /states/<k>  datasets x, y, radius, angle, contacts/{i,j,fn,ft,overlap}

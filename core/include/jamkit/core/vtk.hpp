@@ -25,7 +25,7 @@
 
 namespace jamkit::core {
 
-// Net contact force and torque on every disk (SPEC.md, Data): for a contact (i, j) with
+// Net contact force and torque on every disk (docs/run-file.md): for a contact (i, j) with
 // n = d_ij/|d_ij|, t = z x n, the force on i is -fn n + ft t and on j its opposite; the torque
 // on each disk is r * ft with its own radius. Uses the stored branch vectors.
 struct NetLoads {

@@ -19,14 +19,14 @@ namespace jamkit::network {
 
 struct RattlerOptions {
   // A disk with fewer than this many force-bearing contacts (among non-rattlers) is a rattler.
-  // SPEC.md default: 2 for frictional disks, 3 for frictionless (d + 1 in 2D).
+  // Default (docs/analysis.md): 2 for frictional disks, 3 for frictionless (d + 1 in 2D).
   int min_contacts = 2;
   // A contact bears force when fn > force_threshold * <fn> (0: any fn > 0).
   double force_threshold = 0.0;
   std::string rule() const;  // e.g. "fewer than 2 force-bearing contacts (iterative)"
 };
 
-// The SPEC.md default rule for a packing with friction coefficient mu (NaN counts as frictional).
+// The default rule (docs/analysis.md) for a packing with friction coefficient mu (NaN counts as frictional).
 RattlerOptions default_rattler_options(double mu);
 
 struct RattlerReport {
