@@ -4,11 +4,11 @@
 //   jamkit rigidity run.h5 --state 3 --json r.json
 //   jamkit rigidity --lammps-atoms atoms.dump --lammps-contacts contacts.dump --mu 0.5
 #include <cmath>
-#include <fstream>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "analysis_output.hpp"
 #include "commands.hpp"
 #include "output_path.hpp"
 #include "packing_input.hpp"
@@ -38,12 +38,18 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     PackingInputArgs in;  // run file + --state, or LAMMPS dumps; --mu
     std::string json, backend = "sparse_qr";
     double rank_tol = -1.0, mobilized = 0.99;
+    int rattler_min_contacts = 0;  // 0: the default rule for mu
   };
   auto o = std::make_shared<Opts>();
   add_packing_input_options(*cmd, o->in);
   cmd->add_option("--json", o->json, "Write the full report as JSON to this file");
   cmd->add_option("--rank-tol", o->rank_tol, "Absolute rank tolerance (default: the backend's)")->check(finite_positive());
-  cmd->add_option("--mobilized", o->mobilized, "eta above which a contact is fully mobilized")->check(finite_in(0.0, 1.0));
+  cmd->add_option("--mobilized,--mobilized-threshold", o->mobilized, "eta above which a contact is fully mobilized")
+      ->check(finite_in(0.0, 1.0));
+  cmd->add_option("--rattler-min-contacts", o->rattler_min_contacts,
+                  "Rattler: fewer than this many force-bearing contacts (0 = 2 frictional, 3 frictionless)")
+      ->check(CLI::Range(0, 64))
+      ->capture_default_str();
   cmd->add_option("--backend", o->backend, "Rank backend: sparse_qr or dense_svd (small systems)")
       ->check(CLI::IsMember({"sparse_qr", "dense_svd"}));
   return [o, &g] {
@@ -54,6 +60,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     network::RigidityOptions opt;
     opt.friction = o->in.mu;
     opt.mobilized_threshold = o->mobilized;
+    opt.rattler_min_contacts = o->rattler_min_contacts > 0 ? o->rattler_min_contacts : -1;
     opt.rank.tolerance = o->rank_tol;
     opt.rank.backend = o->backend == "dense_svd" ? solvers::RankBackend::dense_svd : solvers::RankBackend::sparse_qr;
     try {
