@@ -7,6 +7,7 @@ add_library(jamkit_cli_support
   analysis_output.cpp
   fit_json.cpp
   packing_input.cpp
+  study_ensemble.cpp
 )
 add_library(jamkit::cli_support ALIAS jamkit_cli_support)
 target_include_directories(jamkit_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -22,6 +23,7 @@ add_executable(jamkit
   cmd_report.cpp
   cmd_rigidity.cpp
   cmd_indeterminacy.cpp
+  cmd_study.cpp
 )
 target_link_libraries(jamkit PRIVATE jamkit::cli_support jamkit::core jamkit::engine
   jamkit::network jamkit::solvers CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX jamkit_warnings)
@@ -29,7 +31,7 @@ install(TARGETS jamkit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The report's plotting script: installed to <prefix>/share/jamkit; the binary looks there first
 # (relative to its own directory, so a relocated install works), then in this source tree.
-install(PROGRAMS report/jamkit_report.py DESTINATION ${CMAKE_INSTALL_DATADIR}/jamkit)
+install(PROGRAMS report/jamkit_report.py report/jamkit_study_report.py DESTINATION ${CMAKE_INSTALL_DATADIR}/jamkit)
 file(RELATIVE_PATH JAMKIT_REPORT_SCRIPT_REL ${CMAKE_INSTALL_FULL_BINDIR}
   ${CMAKE_INSTALL_FULL_DATADIR}/jamkit/jamkit_report.py)
 target_compile_definitions(jamkit PRIVATE

@@ -141,7 +141,10 @@ ordered_json state_json(const network::AnalysisReport& r, const std::string& sou
     j["tol"] = num(info->tol);
     j["termination"] = info->termination;
   }
-  if (r.fitted) add_fit_json(j, r.fit_fn, r.fit_ft);
+  if (r.fitted) {
+    j["fit_weights"] = network::to_string(r.fit_variance);
+    add_fit_json(j, r.fit_fn, r.fit_ft);
+  }
   j["seconds"] = {{"graph", num(r.graph_s)}, {"stats", num(r.stats_s)},
                   {"histograms", num(r.hist_s)}, {"fits", num(r.fit_s)}, {"total", num(r.total_s)}};
   return j;
@@ -351,6 +354,16 @@ void write_text_file(const std::string& path, const std::string& text, const cha
   if (!out) throw core::InputError(path, 0, flag, path, "cannot open for writing");
   out << text;
   if (!out.flush()) throw core::InputError(path, 0, flag, path, "write failed");
+}
+
+void add_fit_weights_option(CLI::App& cmd, network::BinVariance& variance) {
+  const std::map<std::string, network::BinVariance> names = {{"mighell", network::BinVariance::mighell},
+                                                             {"observed", network::BinVariance::observed}};
+  cmd.add_option("--fit-weights", variance,
+                 "Weights of the P(f) fits: mighell (var n+1, the default) or observed (var n, the paper's "
+                 "reciprocal variance); docs/fits.md")
+      ->transform(CLI::CheckedTransformer(names, CLI::ignore_case))
+      ->default_str("mighell");
 }
 
 }  // namespace jamkit::apps

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "jamkit/core/progress.hpp"
@@ -80,6 +81,9 @@ RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_
 
 // The --all JSON document: {"source": source, "states": [...]}.
 nlohmann::ordered_json run_json(const std::string& source, const std::vector<nlohmann::ordered_json>& states);
+
+// --fit-weights mighell|observed: the variance behind the fits' weights (docs/fits.md).
+void add_fit_weights_option(CLI::App& cmd, network::BinVariance& variance);
 
 // Writes a text file; a failure is an InputError naming `flag` and the path.
 void write_text_file(const std::string& path, const std::string& text, const char* flag);

@@ -158,6 +158,7 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
                   "Bootstrap resamples over contacts for the fit errors (0: none)")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
+  add_fit_weights_option(*cmd, a->opt.fit.variance);
   cmd->add_option("--fit-seed", a->opt.fit.seed, "Seed of the bootstrap")->capture_default_str();
   return [a, &g] { return run_analyze(*a, g); };
 }

@@ -51,6 +51,7 @@ struct ReportOptions {
   bool vtk = false;                  // also write DIR/vtk/ (ParaView)
   bool no_figures = false;           // true: analysis files and VTK only, no python
   bool rigidity = false;             // in-process analysis: also the equilibrium matrix per state
+  network::BinVariance fit_weights = network::BinVariance::mighell;  // in-process analysis's fits
 };
 
 // The analysis files of a report, all inside the report directory.
@@ -63,11 +64,13 @@ struct AnalysisFiles {
 // Runs the analysis in-process on every state of `run` (the same code as `jamkit analyze
 // --all`, fits included) and writes files.json, files.csv and the histograms into files.hist.
 void run_analysis_for_report(const core::RunReader& run, const AnalysisFiles& files, bool rigidity,
-                             const GlobalOptions& g) {
+                             network::BinVariance fit_weights, const GlobalOptions& g) {
   std::vector<std::size_t> states(run.n_states());
   for (std::size_t k = 0; k < states.size(); ++k) states[k] = k;
   const network::RigidityOptions ro;
-  const RunAnalysis res = analyze_run(run, states, network::AnalysisOptions{}, core::kNaN, true, g.verbosity(), {},
+  network::AnalysisOptions opt;
+  opt.fit.variance = fit_weights;
+  const RunAnalysis res = analyze_run(run, states, opt, core::kNaN, true, g.verbosity(), {},
                                       rigidity ? &ro : nullptr);
   write_text_file(files.json, run_json(run.path(), res.states).dump(2) + "\n", "-o");
   write_text_file(files.csv, csv_table(res.states), "-o");
@@ -129,7 +132,37 @@ double friction_of(const core::RunReader& run, const core::Packing& p) {
   }
 }
 
+// A study's output folder (jamkit study, docs/study.md): the comparison figures of its ensemble
+// by apps/report/jamkit_study_report.py, found next to jamkit_report.py.
+int run_study_report(const ReportOptions& o, const GlobalOptions& g) {
+  const fs::path ensemble = fs::path(o.run) / "ensemble.json";
+  if (!fs::is_regular_file(ensemble))
+    throw core::InputError(o.run, 0, "run", o.run, "a folder, but not a study's output (no ensemble.json: jamkit study)");
+  if (!o.analysis.empty() || !o.hist.empty() || !o.csv.empty() || !o.compare.empty() || !o.labels.empty() ||
+      !o.states.empty() || o.state >= 0 || o.vtk || o.rigidity)
+    throw core::InputError("", 0, "report", o.run,
+                           "a study's report takes only -o, --formats and --no-figures (the runs' own reports: "
+                           "jamkit report DIR/<scene>/seed-<k>.h5)");
+  std::error_code ec;
+  fs::create_directories(o.output, ec);
+  if (ec || !fs::is_directory(o.output))
+    throw core::InputError(o.output, 0, "-o", o.output, "cannot create the report directory");
+  if (o.no_figures) return 0;
+  const char* py_env = std::getenv("JAMKIT_PYTHON");
+  const std::string script = (fs::path(find_script()).parent_path() / "jamkit_study_report.py").string();
+  std::vector<std::string> args{py_env && *py_env ? py_env : JAMKIT_PYTHON, script, "--ensemble", ensemble.string(),
+                                "-o", o.output, "--formats", o.formats};
+  if (g.quiet) args.emplace_back("--quiet");
+  std::fflush(stdout);
+  const int rc = run_program(args);
+  if (rc == 0) return 0;
+  if (rc == 2) return static_cast<int>(core::ExitCode::bad_input);
+  fmt::print(stderr, "jamkit report: the study plotting script failed (exit code {}): {}\n", rc, script);
+  return static_cast<int>(core::ExitCode::internal_error);
+}
+
 int run_report(const ReportOptions& o, const GlobalOptions& g) {
+  if (fs::is_directory(o.run)) return run_study_report(o, g);
   core::RunReader run(o.run);
   std::error_code ec;
   fs::create_directories(o.output, ec);
@@ -169,7 +202,7 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
                  rep.seconds);
   }
 
-  if (o.analysis.empty()) run_analysis_for_report(run, files, o.rigidity, g);
+  if (o.analysis.empty()) run_analysis_for_report(run, files, o.rigidity, o.fit_weights, g);
   if (o.no_figures) return 0;
 
   const char* py_env = std::getenv("JAMKIT_PYTHON");
@@ -204,11 +237,12 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
 Runner add_report(CLI::App& app, const GlobalOptions& g) {
   auto* cmd = app.add_subcommand("report", "Figures and a summary of a run (and ParaView files with --vtk)");
   auto o = std::make_shared<ReportOptions>();
-  cmd->add_option("run", o->run, "Run file (HDF5)")->required();
+  cmd->add_option("run", o->run, "Run file (HDF5), or a study's output folder (jamkit study)")->required();
   cmd->add_option("-o,--output", o->output, "Report directory")->required();
   cmd->add_option("--analysis", o->analysis, "Precomputed analysis JSON (jamkit analyze --all --json)");
   cmd->add_option("--hist", o->hist, "Its histogram file (jamkit analyze --hist; default: the run file)");
   cmd->add_option("--csv", o->csv, "Its CSV table, copied next to the report");
+  add_fit_weights_option(*cmd, o->fit_weights);
   cmd->add_option("--compare", o->compare, "Analysis JSON of other runs, overlaid in the fit-parameter figure");
   cmd->add_option("--labels", o->labels, "Labels of this run and of each --compare run");
   cmd->add_option("--states", o->states, "States whose distributions are drawn (default: up to 4, spread)");

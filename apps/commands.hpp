@@ -27,5 +27,6 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g);
 Runner add_report(CLI::App& app, const GlobalOptions& g);
 Runner add_bench(CLI::App& app, const GlobalOptions& g);
 Runner add_info(CLI::App& app, const GlobalOptions& g);
+Runner add_study(CLI::App& app, const GlobalOptions& g);
 
 }  // namespace jamkit::apps

@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   add(apps::add_report);
   add(apps::add_bench);
   add(apps::add_info);
+  add(apps::add_study);
 
   try {
     app.parse(argc, argv);

@@ -8,6 +8,7 @@ add_library(jamkit_core
   src/progress.cpp
   src/run_store.cpp
   src/scene.cpp
+  src/study.cpp
   src/vtk.cpp
 )
 add_library(jamkit::core ALIAS jamkit_core)

@@ -23,6 +23,7 @@ endfunction()
 
 jamkit_add_tests(jamkit_core_tests
   SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp
+    core/test_study.cpp
   LIBS jamkit::core)
 
 jamkit_add_tests(jamkit_network_tests
@@ -55,3 +56,7 @@ jamkit_add_tests(jamkit_engine_tests
   SOURCES engine/test_contact_laws.cpp engine/test_properties.cpp engine/test_protocol.cpp
     engine/test_generate_cli.cpp engine/test_modes.cpp engine/test_hard_cases.cpp
   LIBS jamkit::engine OpenMP::OpenMP_CXX)
+
+jamkit_add_tests(jamkit_apps_tests
+  SOURCES apps/test_study_ensemble.cpp apps/test_study_cli.cpp
+  LIBS jamkit::cli_support)

@@ -94,10 +94,16 @@ FIT_PARAMETERS = {"fit_fn": ("nu", "b", "w", "delta", "N"), "fit_ft": ("b", "w",
                   "fit_fn_exp": ("nu", "b", "w", "delta", "N"), "fit_fn_gauss": ("nu", "b", "w", "delta", "N")}
 
 
+def fit_failed(f):
+    """A fit whose numbers must not be read as a result: not converged, or a parameter ended on
+    its bound (its value is the bound, its error meaningless)."""
+    return isinstance(f, dict) and (f.get("converged") is False or bool(f.get("at_bound")))
+
+
 def fit_of(s, key):
-    """A fit that can be drawn: present, converged and with every parameter finite."""
+    """A fit that can be drawn: present, converged, off its bounds, every parameter finite."""
     f = s.get(key)
-    if not isinstance(f, dict) or f.get("converged") is False:
+    if not isinstance(f, dict) or fit_failed(f):
         return None
     if not all(math.isfinite(num(f.get(p))) for p in FIT_PARAMETERS.get(key, ())):
         return None
@@ -212,13 +218,15 @@ def state_colors(n):
     return [plt.cm.viridis(t) for t in (np.linspace(0.0, 0.85, n) if n > 1 else [0.3])]
 
 
-def series(states, key, sub=None, err=None):
-    """(xi, value, error) over jammed states with a finite value, in order of <xi_n>."""
+def series(states, key, sub=None, err=None, failed=False):
+    """(xi, value, error) over jammed states with a finite value, in order of <xi_n>. With a fit
+    (sub), the states whose fit failed (fit_failed) are left out, or, with failed=True, the only
+    ones given."""
     xs, ys, es, ks = [], [], [], []
     for s in states:
         xi = num(s.get("mean_overlap"))
         src = s.get(sub) if sub else s
-        if not isinstance(src, dict) or (sub and src.get("converged") is False):
+        if not isinstance(src, dict) or (sub and fit_failed(src) != failed):
             continue
         y = num(src.get(key))
         if not (xi > 0 and math.isfinite(y)):
@@ -241,6 +249,34 @@ def log_yerr(y, e):
 def errbar(ax, x, y, e, **kw):
     e = np.where(np.isfinite(e), e, 0.0)
     return ax.errorbar(x, y, yerr=e if np.any(e > 0) else None, capsize=2, **kw)
+
+
+FAILED_LABEL = "failed or at-bound fit (hollow, not in the axis range)"
+
+
+def ok_range(y, e, log=False):
+    """Axis range of the values that count: y +- e with a margin (None when there are none)."""
+    y, e = np.asarray(y, float), np.where(np.isfinite(e), e, 0.0)
+    lo, hi = y - e, y + e
+    if log:
+        lo = np.where(lo > 0, lo, y)
+    good = np.isfinite(lo) & np.isfinite(hi)
+    if not np.any(good):
+        return None
+    lo, hi = float(np.min(lo[good])), float(np.max(hi[good]))
+    if log:
+        return lo / 1.3, hi * 1.3
+    pad = 0.08 * (hi - lo) if hi > lo else max(0.05 * abs(hi), 1e-3)
+    return lo - pad, hi + pad
+
+
+def draw_failed(ax, x, y, ylim, color, marker):
+    """Failed fits drawn hollow, clamped into the range set by the good ones (never widening it)."""
+    if not len(x):
+        return
+    yy = np.asarray(y, float) if ylim is None else np.clip(y, ylim[0], ylim[1])
+    ax.plot(x, yy, linestyle="none", marker=marker, mfc="none", mec=color, ms=6, mew=1.0, clip_on=False,
+            zorder=1)
 
 
 def save(fig, out, name, formats):
@@ -365,13 +401,29 @@ def fig2(rec, out, fmts, runs):
     params = [("delta", r"$\delta_n$"), ("b", r"$b_n$"), ("w", r"$w_n$"), ("nu", r"$\nu_n$")]
     markers = "osD^v<>"
     any_ = False
+    any_failed = False
     for ax, (p, lab) in zip(axs.flat, params):
+        good, bad = [], []
         for q, (label, states) in enumerate(runs):
             x, y, e, ks = series(states, p, sub="fit_fn", err="errors")
-            rec.put(name, p, label, xi=x, value=y, error=e, state=ks)
+            xf, yf, _, kf = series(states, p, sub="fit_fn", failed=True)
+            rec.put(name, p, label, xi=x, value=y, error=e, state=ks, failed_xi=xf, failed_value=yf,
+                    failed_state=kf)
             if len(x):
                 any_ = True
-                errbar(ax, x, y, e, fmt=markers[q % len(markers)] + "-", ms=4, lw=0.8, label=label)
+                c = errbar(ax, x, y, e, fmt=markers[q % len(markers)] + "-", ms=4, lw=0.8, label=label)
+                good.append((y, e))
+                color = c.lines[0].get_color()
+            else:
+                color = "C%d" % q
+            bad.append((xf, yf, color, markers[q % len(markers)]))
+        ylim = ok_range(np.concatenate([g[0] for g in good]), np.concatenate([g[1] for g in good])) if good else None
+        if ylim is not None:
+            ax.set_ylim(*ylim)
+        for xf, yf, color, marker in bad:
+            draw_failed(ax, xf, yf, ylim, color, marker)
+            any_failed = any_failed or len(xf) > 0
+        rec.put(name, p, "axis", ylim=list(ylim) if ylim else None)
         ax.set_ylabel(lab)
         if ax.lines or ax.containers:
             ax.set_xscale("log")
@@ -380,7 +432,11 @@ def fig2(rec, out, fmts, runs):
     for ax in axs[1]:
         ax.set_xlabel(XI)
     if any_:
-        axs[0, 0].legend(fontsize=8)
+        handles, labels = axs[0, 0].get_legend_handles_labels()
+        if any_failed:
+            handles.append(Line2D([], [], linestyle="none", marker="o", mfc="none", mec="0.3"))
+            labels.append(FAILED_LABEL)
+        axs[0, 0].legend(handles, labels, fontsize=8)
     fig.suptitle(r"fit $P(\tilde f_n) = N^{-1}\tilde f_n^{\nu}\,\exp(-|(\tilde f_n-b)/w|^{\delta})$",
                  fontsize=10)
     save(fig, out, name, fmts)
@@ -399,10 +455,18 @@ def fig3(rec, out, fmts, states, chosen, hists, frictional):
                              "fit_ft", fit_ft_density, "t")
     ax = axs[1, 0]
     x, y, e, ks = series(states, "b", sub="fit_ft", err="b_error")
-    rec.put(name, "b_t", "b_t", xi=x, value=y, error=e, state=ks)
+    xf, yf, _, kf = series(states, "b", sub="fit_ft", failed=True)
+    rec.put(name, "b_t", "b_t", xi=x, value=y, error=e, state=ks, failed_xi=xf, failed_value=yf, failed_state=kf)
     if len(x):
         any_ = True
-        errbar(ax, x, y, e, fmt="o-", ms=4, lw=0.8)
+        c = errbar(ax, x, y, e, fmt="o-", ms=4, lw=0.8)
+        ylim = ok_range(y, e)
+        ax.set_ylim(*ylim)
+        draw_failed(ax, xf, yf, ylim, c.lines[0].get_color(), "o")
+        rec.put(name, "b_t", "axis", ylim=list(ylim))
+        if len(xf):
+            ax.legend([Line2D([], [], linestyle="none", marker="o", mfc="none", mec="0.3")], [FAILED_LABEL],
+                      fontsize=7)
         ax.set_xscale("log")
     else:
         rec.miss(name, ax, "no converged fit_ft")

@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include "jamkit/core/error.hpp"
+#include "toml_source.hpp"
 
 namespace jamkit::core {
 
@@ -20,12 +21,9 @@ const char* to_string(RadiusDistribution d) {
 
 namespace {
 
-// Where a scene comes from: its name for messages and its lines, so that errors quote the value
-// exactly as the user wrote it.
-struct Source {
-  std::string name;
-  std::vector<std::string> lines;
-};
+using toml_source::line_of;
+using toml_source::node_text;
+using toml_source::Source;
 
 // One scene key: where it goes and how it is checked. Adding a key is one entry in keys().
 struct Key {
@@ -33,20 +31,6 @@ struct Key {
   const char* name;
   std::function<void(Scene&, const toml::node&, const Source& src)> read;
 };
-
-long line_of(const toml::node& n) { return static_cast<long>(n.source().begin.line); }
-
-std::string node_text(const toml::node& n, const Source& src) {
-  const auto& r = n.source();
-  if (r.begin.line == r.end.line && r.begin.line >= 1 && r.begin.line <= src.lines.size()) {
-    const std::string& l = src.lines[r.begin.line - 1];
-    const std::size_t a = r.begin.column - 1, b = std::min<std::size_t>(r.end.column - 1, l.size());
-    if (a < b) return l.substr(a, b - a);
-  }
-  if (n.is_table()) return "{table}";
-  if (n.is_array()) return "[array]";
-  return "?";
-}
 
 [[noreturn]] void fail(const Source& src, const toml::node& n, const std::string& key,
                        const std::string& rule) {
@@ -208,11 +192,7 @@ Scene parse_scene(std::string_view text, const std::string& source) {
   Scene s;
   s.source = source;
   s.text = std::string(text);
-  Source src{source, {}};
-  {
-    std::istringstream lines(s.text);
-    for (std::string l; std::getline(lines, l);) src.lines.push_back(l);
-  }
+  const Source src(source, s.text);
 
   for (auto&& [tkey, tnode] : root) {
     const std::string tname(tkey.str());

@@ -369,6 +369,7 @@ AnalysisReport analyze(const core::Packing& p, const AnalysisOptions& opt) {
     r.fit_fn = fit_normal_forces(fnn, opt.fit);
     r.fit_ft = fit_tangential_forces(ftn, opt.fit);
     r.fitted = true;
+    r.fit_variance = opt.fit.variance;
     r.fit_s = seconds_since(t_fit);
   }
   r.total_s = seconds_since(t_start);

@@ -116,6 +116,7 @@ struct AnalysisReport {
   // Fits of P(f~n) and P(f~t) (when AnalysisOptions::fits); fit_ft.applicable is false
   // without tangential forces.
   bool fitted = false;
+  BinVariance fit_variance = BinVariance::mighell;  // the weights the fits used
   FnFitReport fit_fn;
   FtFitReport fit_ft;
 

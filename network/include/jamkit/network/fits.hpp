@@ -43,6 +43,9 @@ enum class BinVariance {
              // unbiased for low counts, and empty bins need no special rule
 };
 
+// "observed" or "mighell": the name of the CLI's --fit-weights and of the JSON key fit_weights.
+inline const char* to_string(BinVariance v) { return v == BinVariance::observed ? "observed" : "mighell"; }
+
 struct FitOptions {
   int bins = 0;             // histogram bins on [0, range_max]; 0: automatic n^(1/3) in [8, 100]
   double range_max = 0.0;   // upper histogram edge; 0: the largest sample. Larger: empty tail bins

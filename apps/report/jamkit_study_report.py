@@ -1,0 +1,238 @@
+#!/usr/bin/python3
+"""jamkit_study_report.py: the paper's comparison figures from a study's ensemble.
+
+usage: jamkit_study_report.py --ensemble DIR/ensemble.json -o OUT [--formats png,pdf] [--quiet]
+
+Reads the ensemble written by `jamkit study` (docs/study.md): per scene the states matched on the
+<xi_n> grid over seeds, each observable as {mean, sem, n}, and P(f~n) averaged over realisations
+against pooled. Writes into OUT:
+  study_fig2_fit_parameters   delta_n, b_n, w_n, nu_n against <xi_n>, the systems on shared axes
+  study_fig1b_moments         sigma, gamma1, gamma2 of f~n
+  study_fig3_tangential       b_t, <|ft|>, sigma of f~t
+  study_fig4_mobilization     R_f of weak and strong contacts, Delta z = z - z_iso
+  study_fig5_correlation      Pearson(fn, eta) of weak and strong contacts
+  study_pooled_vs_averaged    P(f~n) of the first scene: averaged over seeds against pooled
+  study.md                    the runs (wall time, MD steps) and a table per scene
+  study_figure_data.json      every array drawn
+Error bars are standard errors over seeds. A fit that failed or ended on a bound in a seed is not
+in the ensemble mean (jamkit study leaves it out); a point whose every seed failed is absent and
+the table counts the fits left out. Exit codes: 0 done, 2 bad input, 1 internal error.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import jamkit_report as jr  # noqa: E402
+
+XI = jr.XI
+MARKERS = "osD^v<>"
+
+
+class InputProblem(Exception):
+    pass
+
+
+def num(v):
+    return jr.num(v)
+
+
+def xi_of(st):
+    obs = st["observables"]
+    for key in ("state_mean_overlap", "mean_overlap"):
+        if key in obs and obs[key]["n"] > 0:
+            return num(obs[key]["mean"])
+    return num(st.get("grid_mean_overlap"))
+
+
+def series(scene, key):
+    """(xi, mean, sem, n) over the scene's matched states where the observable has a value."""
+    xs, ys, es, ns = [], [], [], []
+    for st in scene["states"]:
+        o = st["observables"].get(key)
+        if not o or o["n"] == 0:
+            continue
+        y = num(o["mean"])
+        x = xi_of(st)
+        if not (math.isfinite(y) and x > 0):
+            continue
+        xs.append(x), ys.append(y), es.append(num(o["sem"])), ns.append(o["n"])
+    return np.array(xs), np.array(ys), np.array(es), ns
+
+
+def panels(rec, out, fmts, scenes, name, keys, title, shape, logy=()):
+    fig, axs = plt.subplots(*shape, figsize=(5 * shape[1], 3.6 * shape[0]), squeeze=False)
+    drawn = False
+    for ax, (key, label) in zip(axs.flat, keys):
+        good = []
+        for q, sc in enumerate(scenes):
+            x, y, e, n = series(sc, key)
+            rec.put(name, key, sc["name"], xi=x, mean=y, sem=e, n=n)
+            if len(x):
+                drawn = True
+                jr.errbar(ax, x, y, e, fmt=MARKERS[q % len(MARKERS)] + "-", ms=4, lw=0.8, label=sc["label"])
+                good.append((y, e))
+        if good:
+            ylim = jr.ok_range(np.concatenate([g[0] for g in good]), np.concatenate([g[1] for g in good]),
+                               log=key in logy)
+            if ylim is not None:
+                ax.set_ylim(*ylim)
+            rec.put(name, key, "axis", ylim=list(ylim) if ylim else None)
+            ax.set_xscale("log")
+            if key in logy:
+                ax.set_yscale("log")
+        else:
+            rec.miss(name, ax, f"no {key} in any scene")
+        ax.set_xlabel(XI)
+        ax.set_ylabel(label)
+    for ax in list(axs.flat)[len(keys):]:
+        ax.axis("off")
+    if drawn:
+        list(axs.flat)[0].legend(fontsize=7)
+    fig.suptitle(title + " (mean ± s.e. over seeds)", fontsize=10)
+    jr.save(fig, out, name, fmts)
+    return drawn
+
+
+def pooled_vs_averaged(rec, out, fmts, scene):
+    name = "study_pooled_vs_averaged"
+    dists = [d for d in scene.get("fn_distributions", []) if "lin" in d]
+    if not dists:
+        return False
+    picks = sorted({0, len(dists) // 2, len(dists) - 1})
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+    colors = jr.state_colors(len(picks))
+    by_k = {st["grid_index"]: st for st in scene["states"]}
+    for c, i in zip(colors, picks):
+        d = dists[i]
+        lin = d["lin"]
+        x = np.array(lin["centers"], float)
+        avg = np.array([num(v) for v in lin["averaged"]])
+        sem = np.array([num(v) for v in lin["averaged_sem"]])
+        pooled = np.array([num(v) for v in lin["pooled"]])
+        xi = xi_of(by_k[d["grid_index"]]) if d["grid_index"] in by_k else math.nan
+        lab = rf"$\langle\xi_n\rangle$ = {xi:.2e} ({d['n_seeds']} seeds)"
+        ok = avg > 0
+        jr.errbar(axs[0], x[ok], avg[ok], sem[ok], fmt="o", ms=3, color=c, label="averaged, " + lab)
+        axs[0].plot(x[pooled > 0], pooled[pooled > 0], "-", color=c, lw=1, label="pooled")
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(avg > 0, pooled / avg, np.nan)
+        axs[1].plot(x, ratio, "o-", ms=3, color=c, label=lab)
+        rec.put(name, "density", str(d["grid_index"]), centers=x, averaged=avg, averaged_sem=sem, pooled=pooled)
+    axs[0].set_yscale("log")
+    axs[0].set_xlabel(r"$\tilde f_n$")
+    axs[0].set_ylabel(r"$P(\tilde f_n)$")
+    axs[0].legend(fontsize=6)
+    axs[0].set_title(f"(a) {scene['label']}: averaged over realisations (points) and pooled (lines)",
+                     fontsize=9, loc="left")
+    axs[1].axhline(1.0, color="0.5", lw=0.8)
+    axs[1].set_xlabel(r"$\tilde f_n$")
+    axs[1].set_ylabel("pooled / averaged")
+    axs[1].set_title("(b) how pooling distorts P(f)", fontsize=9, loc="left")
+    jr.save(fig, out, name, fmts)
+    return True
+
+
+def fmt(o, f="{:.3g}"):
+    if not o or o["n"] == 0 or not math.isfinite(num(o["mean"])):
+        return "—"
+    m, e = num(o["mean"]), num(o["sem"])
+    return f.format(m) + (" ± " + f.format(e) if math.isfinite(e) else "")
+
+
+TABLE = [("z", "z"), ("delta_z", "Δz"), ("fn_sigma", "σn"), ("fit_fn.delta", "δn"), ("fit_fn.w", "wn"),
+         ("fit_fn.b", "bn"), ("fit_fn.nu", "νn"), ("ft_sigma", "σt"), ("fit_ft.b", "bt"),
+         ("rf_weak", "R_f weak"), ("rf_strong", "R_f strong"), ("pearson_weak", "Pearson weak"),
+         ("pearson_strong", "Pearson strong")]
+
+
+def write_md(out, ens, drawn):
+    lines = [f"# Study `{ens.get('study')}`", "",
+             f"From `{ens.get('source')}`; fit weights: {ens.get('fit_weights')}. Values are means ± standard "
+             "errors over seeds at matched ⟨ξn⟩ (" + ens.get("matching", "") + ").", ""]
+    lines += ["## Runs", "", "| scene | seed | states | MD steps | run wall s | final ⟨ξn⟩ | exit |", "|---|---|---|---|---|---|---|"]
+    for sc in ens["scenes"]:
+        for r in sc["runs"]:
+            lines.append(f"| {sc['name']} | {r.get('seed')} | {r.get('states')} | {r.get('md_steps', '—')} | "
+                         f"{num(r.get('run_wall_s')):.1f} | {num(r.get('final_mean_overlap')):.3e} | {r.get('generate_exit')} |")
+    lines.append("")
+    for fig, ok in drawn.items():
+        if ok:
+            lines += [f"![{fig}]({fig}.png)", ""]
+    for sc in ens["scenes"]:
+        lines += [f"## {sc['label']} (`{sc['name']}`, N = {sc.get('n_particles')})", "",
+                  "| ⟨ξn⟩ | seeds | " + " | ".join(t for _, t in TABLE) + " | fits left out |",
+                  "|" + "---|" * (len(TABLE) + 3)]
+        for st in sc["states"]:
+            ex = ", ".join(f"{k}: {v}" for k, v in st.get("excluded_fits", {}).items()) or "—"
+            row = [f"{xi_of(st):.3e}", str(st["n_seeds"])] + [fmt(st["observables"].get(k)) for k, _ in TABLE]
+            lines.append("| " + " | ".join(row) + f" | {ex} |")
+        lines.append("")
+    with open(os.path.join(out, "study.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ensemble", required=True)
+    ap.add_argument("-o", "--output", required=True)
+    ap.add_argument("--formats", default="png,pdf")
+    ap.add_argument("--quiet", action="store_true")
+    a = ap.parse_args(argv)
+    fmts = ["png"] + [f for f in a.formats.split(",") if f and f != "png"]
+    for f in fmts:
+        if f not in ("png", "pdf", "svg"):
+            raise InputProblem(f"--formats: unknown format {f!r} (png, pdf, svg)")
+    try:
+        with open(a.ensemble) as f:
+            ens = json.load(f)
+        scenes = ens["scenes"]
+    except (OSError, ValueError, KeyError) as e:
+        raise InputProblem(f"{a.ensemble}: not a study ensemble ({e})")
+    os.makedirs(a.output, exist_ok=True)
+    rec = jr.Recorder()
+    drawn = {}
+    drawn["study_fig2_fit_parameters"] = panels(
+        rec, a.output, fmts, scenes, "study_fig2_fit_parameters",
+        [("fit_fn.delta", r"$\delta_n$"), ("fit_fn.b", r"$b_n$"), ("fit_fn.w", r"$w_n$"), ("fit_fn.nu", r"$\nu_n$")],
+        r"fit of $P(\tilde f_n)$", (2, 2))
+    drawn["study_fig1b_moments"] = panels(
+        rec, a.output, fmts, scenes, "study_fig1b_moments",
+        [("fn_sigma", r"$\sigma_n$"), ("fn_skewness", r"$\gamma_1$"), ("fn_excess_kurtosis", r"$\gamma_2$")],
+        r"moments of $\tilde f_n$", (1, 3))
+    drawn["study_fig3_tangential"] = panels(
+        rec, a.output, fmts, scenes, "study_fig3_tangential",
+        [("fit_ft.b", r"$b_t$"), ("mean_ft", r"$\langle|f_t|\rangle$"), ("ft_sigma", r"$\sigma_t$")],
+        "tangential forces", (1, 3))
+    drawn["study_fig4_mobilization"] = panels(
+        rec, a.output, fmts, scenes, "study_fig4_mobilization",
+        [("rf_weak", r"$R_f$ weak"), ("rf_strong", r"$R_f$ strong"), ("delta_z", r"$z - z_{iso}$")],
+        "mobilization and isostaticity", (1, 3))
+    drawn["study_fig5_correlation"] = panels(
+        rec, a.output, fmts, scenes, "study_fig5_correlation",
+        [("pearson_weak", r"Pearson($f_n$, $\eta$) weak"), ("pearson_strong", r"Pearson($f_n$, $\eta$) strong")],
+        "correlation of normal force and mobilization", (1, 2))
+    drawn["study_pooled_vs_averaged"] = pooled_vs_averaged(rec, a.output, fmts, scenes[0]) if scenes else False
+    with open(os.path.join(a.output, "study_figure_data.json"), "w") as f:
+        json.dump(jr.clean({"figures": rec.data, "missing": rec.missing}), f)
+    write_md(a.output, ens, drawn)
+    if not a.quiet:
+        print(f"study report: {sum(drawn.values())} figures -> {os.path.join(a.output, 'study.md')}")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except InputProblem as e:
+        print(f"jamkit_study_report.py: error: {e}", file=sys.stderr)
+        sys.exit(2)

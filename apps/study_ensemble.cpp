@@ -1,0 +1,268 @@
+#include "study_ensemble.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "jamkit/network/analysis.hpp"
+
+namespace jamkit::apps {
+
+using nlohmann::ordered_json;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+ordered_json num(double v) { return std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr); }
+
+double state_overlap(const ordered_json& s) {
+  for (const char* key : {"state_mean_overlap", "mean_overlap"}) {
+    auto it = s.find(key);
+    if (it != s.end() && it->is_number()) return it->get<double>();
+  }
+  return kNaN;
+}
+
+// A fit object that failed (or ended on a bound) contributes none of its numbers.
+bool failed_fit(const ordered_json& o) {
+  auto c = o.find("converged");
+  if (c != o.end() && c->is_boolean() && !c->get<bool>()) return true;
+  auto b = o.find("at_bound");
+  return b != o.end() && b->is_array() && !b->empty();
+}
+
+// Timings (`seconds`, `*_s`) say what a run cost, not what the packing is: not averaged.
+bool timing_key(const std::string& k) {
+  return k == "seconds" || (k.size() > 2 && k.compare(k.size() - 2, 2, "_s") == 0);
+}
+
+// Numeric scalars flattened as `a.b`; failed fits recorded by their prefix in `failed`.
+void numeric_scalars(const ordered_json& j, const std::string& prefix, std::vector<std::pair<std::string, double>>& out,
+                     std::vector<std::string>& failed) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
+    if (timing_key(it.key())) continue;
+    if (it->is_object()) {
+      if (failed_fit(*it)) {
+        failed.push_back(key);
+        continue;
+      }
+      numeric_scalars(*it, key, out, failed);
+    } else if (it->is_number() && !(prefix.empty() && it.key() == "state")) {
+      out.emplace_back(key, it->get<double>());
+    } else if (it->is_null() && !(prefix.empty() && it.key() == "state")) {
+      out.emplace_back(key, kNaN);  // keeps the key in the table; not counted
+    }
+  }
+}
+
+}  // namespace
+
+double EnsembleGrid::position(double mean_overlap) const {
+  return states_per_decade * std::log10(mean_overlap / first_mean_overlap);
+}
+
+double EnsembleGrid::at(std::int64_t k) const {
+  return first_mean_overlap * std::pow(10.0, static_cast<double>(k) / states_per_decade);
+}
+
+Matching match_states(const std::vector<SeedStates>& seeds, const EnsembleGrid& grid) {
+  Matching m;
+  // k -> per seed: (state index, |offset|)
+  std::map<std::int64_t, std::map<std::size_t, std::pair<std::size_t, double>>> at;
+  for (std::size_t s = 0; s < seeds.size(); ++s) {
+    for (std::size_t i = 0; i < seeds[s].states.size(); ++i) {
+      const double xi = state_overlap(seeds[s].states[i]);
+      if (!(xi > 0.0) || !std::isfinite(xi)) {
+        ++m.unplaced;
+        continue;
+      }
+      const double pos = grid.position(xi);
+      const auto k = static_cast<std::int64_t>(std::llround(pos));
+      const double off = std::abs(pos - static_cast<double>(k));
+      auto& slot = at[k];
+      auto it = slot.find(s);
+      if (it == slot.end()) {
+        slot[s] = {i, off};
+      } else {
+        ++m.dropped;
+        if (off < it->second.second) it->second = {i, off};
+      }
+    }
+  }
+  for (const auto& [k, members] : at) {
+    MatchedState ms;
+    ms.grid_index = k;
+    for (const auto& [s, entry] : members) {
+      ms.seed_index.push_back(s);
+      ms.state_index.push_back(entry.first);
+      ms.max_abs_offset = std::max(ms.max_abs_offset, entry.second);
+    }
+    m.states.push_back(std::move(ms));
+  }
+  return m;
+}
+
+MeanSem mean_sem(const std::vector<double>& values) {
+  double sum = 0.0;
+  std::int64_t n = 0;
+  for (double v : values)
+    if (std::isfinite(v)) sum += v, ++n;
+  if (n == 0) return {kNaN, kNaN, 0};
+  const double mean = sum / static_cast<double>(n);
+  if (n < 2) return {mean, kNaN, n};
+  double ss = 0.0;
+  for (double v : values)
+    if (std::isfinite(v)) ss += (v - mean) * (v - mean);
+  return {mean, std::sqrt(ss / static_cast<double>(n - 1) / static_cast<double>(n)), n};
+}
+
+ordered_json ensemble_states(const std::vector<SeedStates>& seeds, const EnsembleGrid& grid) {
+  const Matching m = match_states(seeds, grid);
+  ordered_json out = ordered_json::array();
+  for (const MatchedState& ms : m.states) {
+    std::vector<std::string> keys;  // first-seen order
+    std::map<std::string, std::vector<double>> values;
+    std::map<std::string, std::int64_t> excluded;
+    ordered_json seed_list = ordered_json::array();
+    for (std::size_t a = 0; a < ms.seed_index.size(); ++a) {
+      const SeedStates& ss = seeds[ms.seed_index[a]];
+      seed_list.push_back(ss.seed);
+      std::vector<std::pair<std::string, double>> flat;
+      std::vector<std::string> failed;
+      numeric_scalars(ss.states[ms.state_index[a]], "", flat, failed);
+      for (const auto& [k, v] : flat) {
+        if (!values.count(k)) keys.push_back(k);
+        values[k].push_back(v);
+      }
+      for (const auto& f : failed) ++excluded[f];
+    }
+    ordered_json row;
+    row["grid_index"] = ms.grid_index;
+    row["grid_mean_overlap"] = grid.at(ms.grid_index);
+    row["n_seeds"] = ms.seed_index.size();
+    row["seeds"] = seed_list;
+    row["max_abs_offset"] = ms.max_abs_offset;
+    ordered_json ex = ordered_json::object();
+    for (const auto& [k, n] : excluded) ex[k] = n;
+    row["excluded_fits"] = ex;
+    ordered_json obs;
+    for (const auto& k : keys) {
+      const MeanSem r = mean_sem(values[k]);
+      obs[k] = {{"mean", num(r.mean)}, {"sem", num(r.sem)}, {"n", r.n}};
+    }
+    row["observables"] = obs;
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
+std::string ensemble_csv(const std::string& scene, const ordered_json& states, bool header) {
+  std::vector<std::string> keys;
+  for (const auto& s : states)
+    for (auto it = s["observables"].begin(); it != s["observables"].end(); ++it)
+      if (std::find(keys.begin(), keys.end(), it.key()) == keys.end()) keys.push_back(it.key());
+  std::string out;
+  if (header) {
+    out += "scene,grid_index,grid_mean_overlap,n_seeds";
+    for (const auto& k : keys) out += fmt::format(",{0}.mean,{0}.sem,{0}.n", k);
+    out += "\n";
+  }
+  auto cell = [](const ordered_json& v) {
+    return v.is_number() ? fmt::format("{}", v.get<double>()) : std::string("NaN");
+  };
+  for (const auto& s : states) {
+    out += fmt::format("{},{},{},{}", scene, s["grid_index"].get<std::int64_t>(),
+                       s["grid_mean_overlap"].get<double>(), s["n_seeds"].get<std::int64_t>());
+    const auto& obs = s["observables"];
+    for (const auto& k : keys) {
+      auto it = obs.find(k);
+      if (it == obs.end()) {
+        out += ",NaN,NaN,0";
+        continue;
+      }
+      out += "," + cell((*it)["mean"]) + "," + cell((*it)["sem"]) + "," + std::to_string((*it)["n"].get<std::int64_t>());
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+namespace {
+
+std::vector<double> normalized(const std::vector<double>& fn, double mean) {
+  std::vector<double> out;
+  out.reserve(fn.size());
+  for (double f : fn) out.push_back(f / mean);
+  return out;
+}
+
+double mean_of(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? kNaN : s / static_cast<double>(v.size());
+}
+
+ordered_json one_binning(const std::vector<std::vector<double>>& per_seed, const std::vector<double>& pooled,
+                         double lo, double hi, int bins, bool log) {
+  ordered_json j;
+  const network::Histogram pooled_h = network::make_histogram(pooled, lo, hi, bins, log);
+  j["edges"] = pooled_h.edges;
+  j["centers"] = pooled_h.centers();
+  std::vector<std::vector<double>> dens;
+  for (const auto& s : per_seed) dens.push_back(network::make_histogram(s, lo, hi, bins, log).density());
+  std::vector<double> avg(static_cast<std::size_t>(bins)), sem(static_cast<std::size_t>(bins));
+  for (std::size_t b = 0; b < avg.size(); ++b) {
+    std::vector<double> col;
+    for (const auto& d : dens) col.push_back(d[b]);
+    const MeanSem r = mean_sem(col);
+    avg[b] = r.mean, sem[b] = r.sem;
+  }
+  auto arr = [](const std::vector<double>& v) {
+    ordered_json a = ordered_json::array();
+    for (double x : v) a.push_back(num(x));
+    return a;
+  };
+  j["averaged"] = arr(avg);
+  j["averaged_sem"] = arr(sem);
+  j["pooled"] = arr(pooled_h.density());
+  return j;
+}
+
+}  // namespace
+
+ordered_json fn_distribution(const std::vector<std::vector<double>>& fn_per_seed, int lin_bins, int log_bins,
+                             double log_min) {
+  std::vector<std::vector<double>> per_seed;
+  std::vector<double> raw_pooled, means;
+  for (const auto& fn : fn_per_seed) {
+    std::vector<double> pos;
+    for (double f : fn)
+      if (f > 0.0 && std::isfinite(f)) pos.push_back(f);
+    if (pos.empty()) continue;
+    const double m = mean_of(pos);
+    means.push_back(m);
+    per_seed.push_back(normalized(pos, m));
+    raw_pooled.insert(raw_pooled.end(), pos.begin(), pos.end());
+  }
+  ordered_json j;
+  j["n_seeds"] = per_seed.size();
+  if (per_seed.empty()) return j;
+  const std::vector<double> pooled = normalized(raw_pooled, mean_of(raw_pooled));
+  double hi = 0.0;
+  for (const auto& s : per_seed)
+    for (double x : s) hi = std::max(hi, x);
+  for (double x : pooled) hi = std::max(hi, x);
+  const MeanSem spread = mean_sem(means);
+  j["mean_fn"] = {{"mean", num(spread.mean)}, {"sem", num(spread.sem)}, {"n", spread.n}};
+  if (!(hi > 0.0)) return j;
+  j["lin"] = one_binning(per_seed, pooled, 0.0, hi, lin_bins, false);
+  if (hi > log_min) j["log"] = one_binning(per_seed, pooled, log_min, hi, log_bins, true);
+  return j;
+}
+
+}  // namespace jamkit::apps
