@@ -123,21 +123,21 @@ def pooled_vs_averaged(rec, out, fmts, scene):
         lab = rf"$\langle\xi_n\rangle$ = {xi:.2e} ({d['n_seeds']} seeds)"
         ok = avg > 0
         jr.errbar(axs[0], x[ok], avg[ok], sem[ok], fmt="o", ms=3, color=c, label="averaged, " + lab)
-        axs[0].plot(x[pooled > 0], pooled[pooled > 0], "-", color=c, lw=1, label="pooled")
+        axs[0].plot(x[pooled > 0], pooled[pooled > 0], "-", color=c, lw=1)
         with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(avg > 0, pooled / avg, np.nan)
+            # the ratio only where the averaged density is well sampled (a few counts per bin)
+            ratio = np.where(avg > 0.05 * np.nanmax(avg), pooled / avg, np.nan)
         axs[1].plot(x, ratio, "o-", ms=3, color=c, label=lab)
         rec.put(name, "density", str(d["grid_index"]), centers=x, averaged=avg, averaged_sem=sem, pooled=pooled)
     axs[0].set_yscale("log")
     axs[0].set_xlabel(r"$\tilde f_n$")
     axs[0].set_ylabel(r"$P(\tilde f_n)$")
     axs[0].legend(fontsize=6)
-    axs[0].set_title(f"(a) {scene['label']}: averaged over realisations (points) and pooled (lines)",
-                     fontsize=9, loc="left")
+    axs[0].set_title(f"(a) {scene['label']}: averaged (points), pooled (lines)", fontsize=9, loc="left")
     axs[1].axhline(1.0, color="0.5", lw=0.8)
     axs[1].set_xlabel(r"$\tilde f_n$")
     axs[1].set_ylabel("pooled / averaged")
-    axs[1].set_title("(b) how pooling distorts P(f)", fontsize=9, loc="left")
+    axs[1].set_title("(b) pooled / averaged, where P > 5% of its peak", fontsize=9, loc="left")
     jr.save(fig, out, name, fmts)
     return True
 
