@@ -9,6 +9,7 @@ add_library(jamkit_core
   src/run_store.cpp
   src/scene.cpp
   src/validate_packing.cpp
+  src/study.cpp
   src/vtk.cpp
 )
 add_library(jamkit::core ALIAS jamkit_core)
