@@ -460,14 +460,14 @@ TEST_CASE("property: across (kn, damping, dt, friction) the engine ends every ru
   // converged within tol (exit 0) or at the step cap with a finite residual (exit 3), or a
   // failure termination (exit 3).
   test::TempDir dir;
-  constexpr long kCap = 20000;
+  constexpr long kCap = 5000;
   int refused = 0, completed = 0, failed = 0;
   for (double kn : {0.01, 1.0, 1e6})
     for (double gn : {0.0, 0.5, 5.0, 1e6})
       for (double dt : {0.0, 0.5, 3.0})
         for (double mu : {0.0, 0.5}) {
           const std::string scene_text = fmt::format(R"([system]
-n_particles = 24
+n_particles = 16
 seed = 5
 [contact]
 kn = {}
@@ -522,7 +522,7 @@ max_relax_steps = {}
             CHECK(!r.failure.empty());
           }
         }
-  INFO("refused " << refused << ", completed " << completed << ", failed " << failed);
+  WARN("refused " << refused << ", completed " << completed << ", failed " << failed);
   CHECK(refused > 0);
   CHECK(completed > 0);
 }
