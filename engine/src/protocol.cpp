@@ -62,14 +62,19 @@ void check_dt(const core::Scene& scene, double min_mass, double max_radius) {
                              : 0.0;
   const double drag = scene.protocol.relaxer == core::Relaxer::damped ? RelaxOptions{}.drag : 0.0;
   const ContactModes m = contact_modes(scene.contact, min_mass, max_radius, overlap, drag);
-  const double limit = m.limit();
+  // The bound the automatic dt keeps: a packing's fastest modes, kNormalModeFactor and
+  // kTangentialModeFactor times the pair's (between the two a FIRE run at dt = 0.25 on the
+  // default physics neither blew up nor converged).
+  const double limit = m.limit(kNormalModeFactor, kTangentialModeFactor);
   const double factor = dt_factor(scene);
   if (factor * dt < limit) return;
   throw core::InputError(
       scene.source, scene.line_of("protocol.dt"), "protocol.dt", shown(scene, "protocol.dt", dt),
-      fmt::format("must be below {:.4g}: velocity Verlet's stability limit for the stiffest, most damped contact is "
-                  "{:.4g} ({} sets it){} (docs/engine.md, Timestep; 0 = automatic)",
-                  limit / factor, limit, m.dominant_key(), factor > 1.0 ? ", and FIRE grows dt up to 2.5x" : ""));
+      fmt::format("must be below {:.4g}{}: velocity Verlet's stability limit is {:.4g} for a packing's fastest "
+                  "modes ({:.4g} for the stiffest, most damped contact alone; {} sets it; docs/engine.md, Timestep "
+                  "and stability; 0 = automatic)",
+                  limit / factor, factor > 1.0 ? " (FIRE grows dt up to 2.5x)" : "", limit, m.limit(),
+                  m.dominant_key(kNormalModeFactor, kTangentialModeFactor)));
 }
 
 // The scene key most likely behind a blow-up at base step dt.
@@ -119,9 +124,11 @@ void check_scene(const core::Scene& scene) {
   const bool placed = scene.start.from.empty();
   // Rounding floor of the relative residual (docs/engine.md, Rounding floor): the overlap
   // xi = r_i + r_j - |d| is rounded to ~eps 2 r_max, a relative force error of ~eps 2 r_max /
-  // <xi_n> per contact, summed over a disk's contacts. Below kTolFloorFactor times that at
-  // the first stored state's overlap a relaxation cannot converge and runs to max_relax_steps.
-  constexpr double kTolFloorFactor = 8.0;
+  // <xi_n> per contact. Below that at the first stored state's overlap a relaxation cannot
+  // converge and runs to max_relax_steps (measured: tol 1e-11 at <xi_n> = 1e-6, floor 5.3e-10,
+  // stopped at 9e-10; tol 1e-10 at 1e-5, floor 5.3e-11, converged). Within ~2x above it a
+  // relaxation may still end at the step cap (exit 3, the no-progress guard).
+  constexpr double kTolFloorFactor = 1.0;
   const double floor = kTolFloorFactor * std::numeric_limits<double>::epsilon() * 2.0 * sp.radius_max /
                        pr.first_mean_overlap;
   if (pr.tol < floor)

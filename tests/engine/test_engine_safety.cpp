@@ -183,17 +183,18 @@ TEST_CASE("automatic dt: FIRE's largest step under the stability limit for any d
 TEST_CASE("a user's protocol.dt above the stability limit is refused naming the key, the value and the limit",
           "[engine][cli]") {
   test::TempDir dir;
-  for (const char* dt : {"3", "0.5"}) {
+  for (const char* dt : {"3", "0.5", "0.25"}) {
     const std::string scene = dir.file("dt.toml"), out = dir.file("dt.h5");
     test::write_text(scene, small_scene(100, "", fmt::format("dt = {}", dt)));
     const test::CommandResult r = test::run_command(jamkit_cmd("generate " + scene + " -o " + out));
     INFO(r.output);
     CHECK(r.exit_code == 2);
-    CHECK(r.output.find(fmt::format("protocol.dt = {}: must be below 0.311", dt)) != std::string::npos);
+    CHECK(r.output.find(fmt::format("protocol.dt = {}: must be below 0.1712 (FIRE grows dt up to 2.5x)", dt)) != std::string::npos);
     CHECK(!std::filesystem::exists(out));
   }
-  // Just under the bound is taken (and runs).
-  const core::Scene ok = core::parse_scene(small_scene(100, "", "dt = 0.3"), "ok.toml");
+  // Just under the bound is taken. (dt = 0.25, under the pair's bound 0.311 but over the
+  // packing's, neither blew up nor converged in 10 s at N = 100.)
+  const core::Scene ok = core::parse_scene(small_scene(100, "", "dt = 0.17"), "ok.toml");
   CHECK_NOTHROW(engine::check_scene(ok));
 }
 
@@ -303,7 +304,7 @@ TEST_CASE("scenes that hung or misreported are refused before any work, naming t
       {small_scene(100, "", "", "radius_min = 1e200\nradius_max = 1e200"), "= 1e200: must be in [0.001, 1000]"},
       {small_scene(100, "", "", "radius_min = 1e-200\nradius_max = 1e-200"), "= 1e-200: must be in [0.001, 1000]"},
       // tol below the rounding floor: every relaxation ran to max_relax_steps.
-      {small_scene(100, "", "tol = 1e-300"), "protocol.tol = 1e-300: must be at least 4.3e-11"},
+      {small_scene(100, "", "tol = 1e-300"), "protocol.tol = 1e-300: must be at least 5.3e-12"},
       // Boxes too narrow for the nearest-image rule: hangs.
       {small_scene(300, "", "", "aspect_ratio = 100"), "system.aspect_ratio = 100: the box at packing fraction 1"},
       {small_scene(300, "", "", "aspect_ratio = 1e12"), "system.aspect_ratio = 1e12"},
@@ -525,4 +526,26 @@ max_relax_steps = {}
   WARN("refused " << refused << ", completed " << completed << ", failed " << failed);
   CHECK(refused > 0);
   CHECK(completed > 0);
+}
+
+TEST_CASE("a run past the stability limit ends with exit 3 and readable states (was NaN positions, a crash)",
+          "[engine][cli]") {
+  // Hertz contacts stiffen as sqrt(overlap): a start with overlaps of ~0.2 r is far stiffer than
+  // dt is checked for (xi_ref = 4 x target). With the automatic dt the margins absorb it (FIRE
+  // and damped dynamics both store the state); a user's dt = 1.5 for damped dynamics passes the
+  // check at xi_ref (bound 1.98) and is unstable on the start. The instability saturates (the
+  // dashpot's clamp, contacts opening) below the runaway bound, so the relaxation ends at the
+  // step cap: exit 3, every stored state finite and readable.
+  test::TempDir dir;
+  const std::string from = dir.file("from.h5");
+  write_run(from, test::overlapping_packing(100, 1.05, 8));
+  const std::string scene = dir.file("hertz.toml"), out = dir.file("hertz.h5");
+  test::write_text(scene, small_scene(100, "law = \"hertz\"", "relaxer = \"damped\"\ndt = 1.5\nmax_relax_steps = 20000") +
+                              fmt::format("[start]\nfrom = \"{}\"\n", from));
+  const test::CommandResult r = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --threads 1"));
+  INFO(r.output);
+  CHECK(r.exit_code == 3);
+  CHECK(r.output.find("protocol.max_relax_steps = 20000") != std::string::npos);
+  core::RunReader reader(out);
+  for (std::size_t k = 0; k < reader.n_states(); ++k) CHECK(std::isfinite(reader.read_state(k).info.max_residual));
 }
