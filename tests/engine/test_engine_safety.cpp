@@ -540,12 +540,12 @@ TEST_CASE("a run past the stability limit ends with exit 3 and readable states (
   const std::string from = dir.file("from.h5");
   write_run(from, test::overlapping_packing(100, 1.05, 8));
   const std::string scene = dir.file("hertz.toml"), out = dir.file("hertz.h5");
-  test::write_text(scene, small_scene(100, "law = \"hertz\"", "relaxer = \"damped\"\ndt = 1.5\nmax_relax_steps = 20000") +
+  test::write_text(scene, small_scene(100, "law = \"hertz\"", "relaxer = \"damped\"\ndt = 1.5\nmax_relax_steps = 5000") +
                               fmt::format("[start]\nfrom = \"{}\"\n", from));
   const test::CommandResult r = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --threads 1"));
   INFO(r.output);
   CHECK(r.exit_code == 3);
-  CHECK(r.output.find("protocol.max_relax_steps = 20000") != std::string::npos);
+  CHECK(r.output.find("protocol.max_relax_steps = 5000") != std::string::npos);
   core::RunReader reader(out);
   for (std::size_t k = 0; k < reader.n_states(); ++k) CHECK(std::isfinite(reader.read_state(k).info.max_residual));
 }
