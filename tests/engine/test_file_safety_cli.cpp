@@ -332,7 +332,7 @@ TEST_CASE("a corrupted state is refused with exit 2 naming the dataset", "[engin
   CHECK(test::run_command(jk("-q analyze " + run + " --state 0")).exit_code == 0);
 }
 
-TEST_CASE("--resume verifies the stored scene, the seed and the grid state", "[engine][cli]") {
+TEST_CASE("generate --resume verifies the stored scene, the seed and the grid state", "[engine][cli]") {
   test::TempDir dir;
   const std::string run = make_run(dir);
   const std::string scene = dir.file("tiny.toml");
