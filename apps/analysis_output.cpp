@@ -67,15 +67,22 @@ std::string fmt_count(std::int64_t v) { return v >= 0 ? std::to_string(v) : std:
 }  // namespace
 
 double resolve_friction(double override_mu, const core::Packing& p, const std::string& scene_text,
-                        const std::string& source) {
+                        const std::string& source, std::string* used) {
+  std::string dummy;
+  std::string& where = used != nullptr ? *used : dummy;
   if (!std::isnan(override_mu)) {
     if (!(std::isfinite(override_mu) && override_mu >= 0.0))
       throw core::InputError("", 0, "--mu", core::format_value(override_mu), "must be finite and >= 0");
+    where = "--mu";
     return override_mu;
   }
-  if (std::isfinite(p.friction)) return p.friction;
+  if (std::isfinite(p.friction)) {
+    where = "state attribute";
+    return p.friction;
+  }
   if (!scene_text.empty()) {
     try {
+      where = "scene text";
       return core::parse_scene(scene_text, source + ": scene").contact.friction;
     } catch (const core::InputError& e) {
       throw core::InputError(source, 0, "friction", "",
@@ -86,6 +93,14 @@ double resolve_friction(double override_mu, const core::Packing& p, const std::s
   throw core::InputError(source, 0, "friction", "",
                          "not recorded (no `friction` attribute, no scene text): give --mu "
                          "(0 for frictionless)");
+}
+
+network::NetworkOptions network_options(const network::NetworkOptions& base, double override_mu,
+                                        const core::Packing& p, const std::string& scene_text,
+                                        const std::string& source) {
+  network::NetworkOptions o = base;
+  o.friction = resolve_friction(override_mu, p, scene_text, source, &o.friction_source);
+  return o;
 }
 
 ordered_json state_json(const network::AnalysisReport& r, const std::string& source,
@@ -124,6 +139,7 @@ ordered_json state_json(const network::AnalysisReport& r, const std::string& sou
   j["mobilized_threshold"] = num(r.mobilized_threshold);
   // Beyond the contract.
   j["frictional"] = r.frictional;
+  j["friction_source"] = r.friction_source;
   j["n_nonrattlers"] = count(r.n_nonrattlers);
   j["n_force_contacts"] = count(r.n_force_contacts);
   j["z_all"] = num(r.z_all);
@@ -264,20 +280,6 @@ ordered_json rigidity_json(const network::RigidityReport& r) {
   return j;
 }
 
-ordered_json rigidity_json(const core::Packing& p, double mu, const network::RigidityOptions& opt) {
-  network::RigidityOptions o = opt;
-  o.friction = mu;
-  return rigidity_json(network::analyze_rigidity(p, o));
-}
-
-network::RigidityOptions rigidity_options(const network::AnalysisOptions& opt) {
-  network::RigidityOptions o;
-  o.friction = opt.friction;
-  o.mobilized_threshold = opt.mobilized_threshold;
-  o.rattler_min_contacts = opt.rattler_min_contacts > 0 ? opt.rattler_min_contacts : -1;  // 0: the default rule
-  return o;
-}
-
 namespace {
 std::string cell(const ordered_json& j, const char* key, const char* spec) {
   const auto it = j.find(key);
@@ -323,7 +325,8 @@ std::string table_text(const std::vector<ordered_json>& states) {
 }
 
 RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_t>& states,
-                        const network::AnalysisOptions& opt, double mu_override, bool histograms,
+                        const network::NetworkOptions& net, const network::AnalysisOptions& opt,
+                        double mu_override, bool histograms,
                         core::Verbosity verbosity,
                         const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state,
                         const network::RigidityOptions* rigidity) {
@@ -333,12 +336,12 @@ RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_
   for (std::size_t q = 0; q < states.size(); ++q) {
     const std::size_t k = states[q];
     const core::StoredState s = run.read_state(k);
-    network::AnalysisOptions o = opt;
-    o.friction = resolve_friction(mu_override, s.packing, scene_text,
-                                  fmt::format("{}:/states/{}", run.path(), k));
-    const auto r = network::analyze(s.packing, o);
+    // One network per state, shared by every part of its analysis.
+    const network::ForceNetwork fnet = network::build_force_network(
+        s.packing, network_options(net, mu_override, s.packing, scene_text, fmt::format("{}:/states/{}", run.path(), k)));
+    const auto r = network::analyze(fnet, opt);
     out.states.push_back(state_json(r, run.path(), static_cast<std::int64_t>(k), &s.info));
-    if (rigidity) out.states.back()["rigidity"] = rigidity_json(s.packing, o.friction, *rigidity);
+    if (rigidity) out.states.back()["rigidity"] = rigidity_json(network::analyze_rigidity(fnet, *rigidity));
     if (histograms) out.groups.merge(histogram_groups(r, histogram_base(static_cast<std::int64_t>(k))));
     if (on_state) on_state(k, r);
     bar.update(q + 1, fmt::format("state {}", k));

@@ -2,7 +2,7 @@
 // the per-state JSON object, the CSV table, the HDF5 histogram groups, the terminal summary.
 // Shared by `jamkit analyze` and `jamkit report` (which runs the analysis in-process).
 //
-//   auto r = network::analyze(packing, opt);
+//   auto r = network::analyze(network::build_force_network(packing, net_opt), opt);
 //   nlohmann::ordered_json j = apps::state_json(r, "run.h5", 3);   // extend: j["fit_fn"] = ...
 //   core::write_named_arrays("run.h5", apps::histogram_groups(r, apps::histogram_base(3)));
 //   std::string csv = apps::csv_table({j, ...});
@@ -26,8 +26,15 @@ namespace jamkit::apps {
 // mu for the analysis of a state: `override_mu` when given (not NaN), else the state's
 // `friction` attribute, else the scene text's contact.friction. Throws InputError naming
 // `source` and asking for --mu when none is known.
+// `used` (optional) receives where mu came from: "--mu", "state attribute" or "scene text".
 double resolve_friction(double override_mu, const core::Packing& p, const std::string& scene_text,
-                        const std::string& source);
+                        const std::string& source, std::string* used = nullptr);
+
+// `base` with mu resolved as above (friction and friction_source set): the options of the one
+// network of a state, which every part of its analysis then shares.
+network::NetworkOptions network_options(const network::NetworkOptions& base, double override_mu,
+                                        const core::Packing& p, const std::string& scene_text,
+                                        const std::string& source);
 
 // The JSON object of one state with every contract key (NaN -> null, count -1 -> null).
 // state < 0 writes "state": null (imported packings). With `info` (a stored state's record)
@@ -50,11 +57,6 @@ std::string histogram_base(std::int64_t state);
 // variant's rank, indeterminacy, floppy modes and counting estimate (prefix frictionless_),
 // the rank tolerance and backend. Not computed -> null.
 nlohmann::ordered_json rigidity_json(const network::RigidityReport& r);
-// network::analyze_rigidity of a packing at friction mu (opt's other settings), as rigidity_json.
-nlohmann::ordered_json rigidity_json(const core::Packing& p, double mu, const network::RigidityOptions& opt = {});
-// The rigidity options that describe the same network as the analysis options: its rattler
-// rule and mobilization threshold (the rank settings are RigidityOptions' defaults).
-network::RigidityOptions rigidity_options(const network::AnalysisOptions& opt);
 // One line of it for the terminal ("" when the state JSON has no "rigidity").
 std::string rigidity_text(const nlohmann::ordered_json& state);
 
@@ -66,17 +68,18 @@ std::map<std::string, core::NamedArrays> histogram_groups(const network::Analysi
                                                           const std::string& base);
 
 // Analyses `states` of a run file, as `jamkit analyze` and `jamkit report` both do: for each
-// state, mu by resolve_friction(mu_override, ...), network::analyze (fits included when
-// opt.fits), its JSON object (state_json) and, with `histograms`, its histogram groups.
-// `on_state` (optional) sees each report as it is made (for terminal summaries). With
-// `rigidity` (not null), each state also gets network::analyze_rigidity at the state's mu,
-// stored under "rigidity" (rigidity_json).
+// state, one network::ForceNetwork (network_options(net, mu_override, ...)), network::analyze
+// of it (fits included when opt.fits), its JSON object (state_json) and, with `histograms`, its
+// histogram groups. `on_state` (optional) sees each report as it is made (for terminal
+// summaries). With `rigidity` (not null), each state also gets network::analyze_rigidity of the
+// same network, stored under "rigidity" (rigidity_json).
 struct RunAnalysis {
   std::vector<nlohmann::ordered_json> states;
   std::map<std::string, core::NamedArrays> groups;
 };
 RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_t>& states,
-                        const network::AnalysisOptions& opt, double mu_override, bool histograms,
+                        const network::NetworkOptions& net, const network::AnalysisOptions& opt,
+                        double mu_override, bool histograms,
                         core::Verbosity verbosity,
                         const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state = {},
                         const network::RigidityOptions* rigidity = nullptr);

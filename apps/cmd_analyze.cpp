@@ -28,6 +28,7 @@ struct AnalyzeArgs {
   std::string json, csv, hist;
   bool no_hist = false;
   bool rigidity = false;  // also the equilibrium matrix's rank and indeterminacy per state
+  network::NetworkOptions net;  // rattler rule, mobilization threshold (mu: --mu or the state's)
   network::AnalysisOptions opt;
 };
 
@@ -49,6 +50,7 @@ void check_hist_target(const std::string& path) {
 int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
   a.in.validate({{"--all", a.all}});
   if (a.all && a.in.state >= 0) throw core::InputError("", 0, "--state", std::to_string(a.in.state), "not with --all");
+  a.net.validate();
   a.opt.validate();
   if (!a.hist.empty() && !a.no_hist) check_hist_target(a.hist);
   const bool quiet = g.quiet, verbose = g.verbose;
@@ -62,11 +64,12 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
     const core::LammpsImport& imp = in.imp;
     const core::LammpsContactColumns& columns = in.columns;
     source = a.in.lammps_contacts;
-    network::AnalysisOptions opt = a.opt;
-    opt.friction = resolve_friction(a.in.mu, imp.packing, "", source);
-    const auto r = network::analyze(imp.packing, opt);
+    // One network, shared by the analysis and the rigidity.
+    const network::ForceNetwork net =
+        network::build_force_network(imp.packing, network_options(a.net, a.in.mu, imp.packing, "", source));
+    const auto r = network::analyze(net, a.opt);
     auto j = state_json(r, source, -1);
-    if (a.rigidity) j["rigidity"] = rigidity_json(imp.packing, opt.friction, rigidity_options(opt));
+    if (a.rigidity) j["rigidity"] = rigidity_json(network::analyze_rigidity(net, network::RigidityOptions{}));
     j["lammps_atoms"] = a.in.lammps_atoms;
     j["lammps_timestep"] = imp.timestep;
     j["lammps_contact_columns"] = columns.to_string();
@@ -89,8 +92,8 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
       const std::size_t k = a.in.state >= 0 ? static_cast<std::size_t>(a.in.state) : reader.n_states() - 1;
       states.push_back(k);  // read_state names the valid range when k is out of it
     }
-    const network::RigidityOptions rigidity = rigidity_options(a.opt);  // the analysis's network
-    auto res = analyze_run(reader, states, a.opt, a.in.mu, !a.no_hist, g.verbosity(),
+    const network::RigidityOptions rigidity;  // of the same network as the analysis (analyze_run)
+    auto res = analyze_run(reader, states, a.net, a.opt, a.in.mu, !a.no_hist, g.verbosity(),
                            [&](std::size_t k, const network::AnalysisReport& r) {
                              if (!quiet && !a.all)
                                fmt::print("{}", summary_text(r, fmt::format("{} state {}", a.in.run, k), verbose));
@@ -136,10 +139,10 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
   cmd->add_flag("--no-hist", a->no_hist, "Do not write histograms");
   cmd->add_flag("--rigidity", a->rigidity,
                 "Also the equilibrium matrix per state: rank, degree of force indeterminacy, floppy modes (SPQR)");
-  cmd->add_option("--mobilized-threshold", a->opt.mobilized_threshold, "eta above this is fully mobilized")
+  cmd->add_option("--mobilized-threshold", a->net.mobilized_threshold, "eta above this is fully mobilized")
       ->check(CLI::Range(1e-300, 1.0))
       ->capture_default_str();
-  cmd->add_option("--rattler-min-contacts", a->opt.rattler_min_contacts,
+  cmd->add_option("--rattler-min-contacts", a->net.rattler_min_contacts,
                   "Rattler: fewer than this many force-bearing contacts (0 = 2 frictional, 3 frictionless)")
       ->check(CLI::Range(0, 64))
       ->capture_default_str();

@@ -64,8 +64,10 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     network::IndeterminacyOptions opt;
     opt.contacts = o->contacts;
     opt.seed = o->seed;
-    opt.friction = o->in.mu;
-    opt.rattler_min_contacts = o->rattler_min_contacts > 0 ? o->rattler_min_contacts : -1;
+    network::NetworkOptions no;
+    no.friction = o->in.mu;  // NaN: the state's own
+    if (!std::isnan(o->in.mu)) no.friction_source = "--mu";
+    no.rattler_min_contacts = o->rattler_min_contacts;
     try {
       opt.range_solver = network::parse_range_solver(o->solver);
     } catch (const core::InputError& e) {
@@ -81,9 +83,10 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     opt.optimizer.warm_start = o->warm_start;
     opt.optimizer.verbose = g.verbose;
     opt.lp.verbose = g.verbose;
-    if (std::isnan(opt.friction) && std::isnan(s.packing.friction))
+    if (std::isnan(no.friction) && std::isnan(s.packing.friction))
       throw core::InputError(s.source, 0, "friction", "nan", "not recorded in the run: give --mu");
     try {
+      no.validate();
       opt.validate();
     } catch (const core::InputError& e) {  // name the flag the user typed
       const std::string flag = e.field() == "contacts" ? "--contacts" : e.field() == "friction" ? "--mu"
@@ -93,7 +96,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     }
     core::Progress bar("indeterminacy", opt.contacts > 0 ? static_cast<std::size_t>(opt.contacts) : 0, g.verbosity());
     const network::IndeterminacyReport r =
-        network::analyze_indeterminacy(s.packing, opt, [&bar](std::size_t done, std::size_t) { bar.update(done); });
+        network::analyze_indeterminacy(network::build_force_network(s.packing, no), opt, [&bar](std::size_t done, std::size_t) { bar.update(done); });
     bar.finish(fmt::format("{} contacts", r.n_sampled));
     if (g.verbosity() != core::Verbosity::quiet) {
       fmt::print("{}: N' = {}, Nc = {}, mu = {}, {} contacts sampled (seed {}), {} failed\n", s.title,
@@ -134,7 +137,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
                           {"seconds", number(c.seconds)}});
       nlohmann::json j = {
           {"n_particles", r.n_particles}, {"n_nonrattlers", r.n_nonrattlers},
-          {"n_contacts", r.n_contacts}, {"friction", number(r.friction)}, {"mean_fn", number(r.mean_fn)},
+          {"n_contacts", r.n_contacts}, {"friction", number(r.friction)}, {"friction_source", r.friction_source}, {"mean_fn", number(r.mean_fn)},
           {"rattler_rule", r.rattler_rule}, {"n_variables", r.n_variables}, {"n_equalities", r.n_equalities},
           {"n_dropped_equalities", r.n_dropped_equalities}, {"n_inequalities", r.n_inequalities},
           {"stress", {{"xx", number(r.stress_xx)}, {"yy", number(r.stress_yy)}, {"xy", number(r.stress_xy)}, {"yx", number(r.stress_yx)}}},

@@ -67,7 +67,7 @@ void run_analysis_for_report(const core::RunReader& run, const AnalysisFiles& fi
   std::vector<std::size_t> states(run.n_states());
   for (std::size_t k = 0; k < states.size(); ++k) states[k] = k;
   const network::RigidityOptions ro;
-  const RunAnalysis res = analyze_run(run, states, network::AnalysisOptions{}, core::kNaN, true, g.verbosity(), {},
+  const RunAnalysis res = analyze_run(run, states, network::NetworkOptions{}, network::AnalysisOptions{}, core::kNaN, true, g.verbosity(), {},
                                       rigidity ? &ro : nullptr);
   write_text_file(files.json, run_json(run.path(), res.states).dump(2) + "\n", "-o");
   write_text_file(files.csv, csv_table(res.states), "-o");

@@ -53,20 +53,23 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
   return [o, &g] {
     o->in.validate();
     const PackingInput s = read_packing_input(o->in);
+    network::NetworkOptions no;
+    no.friction = o->in.mu;  // NaN: the state's own
+    if (!std::isnan(o->in.mu)) no.friction_source = "--mu";
+    no.mobilized_threshold = o->mobilized;
+    no.rattler_min_contacts = o->rattler_min_contacts;
     network::RigidityOptions opt;
-    opt.friction = o->in.mu;
-    opt.mobilized_threshold = o->mobilized;
-    opt.rattler_min_contacts = o->rattler_min_contacts > 0 ? o->rattler_min_contacts : -1;
     opt.rank.tolerance = o->rank_tol;
     opt.rank.backend = o->backend == "dense_svd" ? solvers::RankBackend::dense_svd : solvers::RankBackend::sparse_qr;
     try {
+      no.validate();
       opt.validate();
     } catch (const core::InputError& e) {  // name the flag the user typed
       const std::string flag = e.field() == "friction" ? "--mu" : e.field() == "mobilized_threshold" ? "--mobilized"
                                : e.field() == "rank.tolerance" ? "--rank-tol" : e.field();
       throw core::InputError("command line", 0, flag, e.value(), e.rule());
     }
-    const network::RigidityReport r = network::analyze_rigidity(s.packing, opt);
+    const network::RigidityReport r = network::analyze_rigidity(network::build_force_network(s.packing, no), opt);
     if (g.verbosity() != core::Verbosity::quiet) {
       fmt::print("{}: N' = {} ({} rattlers), Nc = {}, z = {:.4f}, z_iso = {:.4f}, dz = {:.4f}\n", s.title,
                  r.n_nonrattlers, r.n_rattlers, r.n_contacts, r.z, r.z_iso, r.delta_z);
@@ -87,7 +90,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     if (!o->json.empty()) {
       nlohmann::json j = {{"n_particles", r.n_particles},
                           {"n_rattlers", r.n_rattlers}, {"n_nonrattlers", r.n_nonrattlers},
-                          {"n_contacts", r.n_contacts}, {"n_mobilized", r.n_mobilized}, {"friction", number(r.friction)},
+                          {"n_contacts", r.n_contacts}, {"n_mobilized", r.n_mobilized}, {"friction", number(r.friction)}, {"friction_source", r.friction_source},
                           {"z", number(r.z)}, {"z_iso", number(r.z_iso)}, {"delta_z", number(r.delta_z)},
                           {"rattler_rule", r.rattler_rule}, {"mobilized_threshold", r.mobilized_threshold},
                           {"rank_backend", r.rank_backend}, {"total_s", r.total_s},

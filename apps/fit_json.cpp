@@ -77,7 +77,7 @@ void add_fit_json(nlohmann::ordered_json& state, const network::FnFitReport& fn,
 
 std::vector<std::pair<std::string, double>> fit_columns(const network::FnFitReport& fn,
                                                         const network::FtFitReport& ft) {
-  constexpr double nan = network::kFitNaN;
+  constexpr double nan = core::kNaN;
   std::vector<std::pair<std::string, double>> c;
   auto params = [&](const std::string& prefix, const network::FnParameters& p) {
     c.emplace_back(prefix + "nu", p.nu);

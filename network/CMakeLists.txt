@@ -1,6 +1,8 @@
 add_library(jamkit_network
   src/analysis.cpp
   src/rattlers.cpp
+  src/force_network.cpp
+  src/histogram.cpp
   src/fits.cpp
   src/rigidity.cpp
   src/indeterminacy.cpp

@@ -14,9 +14,10 @@ add_library(jamkit_solvers
   src/lp_factor_supernodal.cpp
   src/lp_factor_cholmod.cpp
   src/lp_factor_dense.cpp
+  src/lp_parallel.cpp
 )
 add_library(jamkit::solvers ALIAS jamkit_solvers)
 target_include_directories(jamkit_solvers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(jamkit_solvers
   PUBLIC jamkit::core
-  PRIVATE GSL::gsl jamkit_suitesparse LAPACK::LAPACK BLAS::BLAS PkgConfig::IPOPT Eigen3::Eigen ${CMAKE_DL_LIBS} jamkit_warnings)
+  PRIVATE GSL::gsl OpenMP::OpenMP_CXX jamkit_suitesparse LAPACK::LAPACK BLAS::BLAS PkgConfig::IPOPT Eigen3::Eigen ${CMAKE_DL_LIBS} jamkit_warnings)

@@ -22,11 +22,12 @@ function(jamkit_add_tests name)
 endfunction()
 
 jamkit_add_tests(jamkit_core_tests
-  SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp
+  SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp core/test_shared.cpp
   LIBS jamkit::core)
 
 jamkit_add_tests(jamkit_network_tests
   SOURCES network/test_rattlers.cpp
+    network/test_force_network.cpp
     network/test_analysis.cpp
     network/test_lammps.cpp
     network/test_analyze_cli.cpp

@@ -1,4 +1,5 @@
 #include "jamkit/network/analysis.hpp"
+#include "jamkit/core/timer.hpp"
 
 #include <algorithm>
 #include <cassert>
@@ -13,10 +14,8 @@ namespace jamkit::network {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using core::Clock;
+using core::seconds_since;
 
 // A sample whose relative spread is below this is constant up to rounding: its shape moments
 // (skewness, kurtosis) and correlations are undefined rather than rounding noise.
@@ -33,81 +32,12 @@ void require(bool ok, const char* field, const std::string& value, const char* r
 }  // namespace
 
 void AnalysisOptions::validate() const {
-  require(std::isnan(friction) || (std::isfinite(friction) && friction >= 0.0), "friction",
-          core::format_value(friction), "must be finite and >= 0 (or unset)");
-  require(rattler_min_contacts >= 0 && rattler_min_contacts <= 64, "rattler_min_contacts",
-          std::to_string(rattler_min_contacts), "must be in [0, 64] (0 = SPEC default)");
-  require(std::isfinite(rattler_force_threshold) && rattler_force_threshold >= 0.0,
-          "rattler_force_threshold", core::format_value(rattler_force_threshold),
-          "must be finite and >= 0");
-  require(mobilized_threshold > 0.0 && mobilized_threshold <= 1.0, "mobilized_threshold",
-          core::format_value(mobilized_threshold), "must be in (0, 1]");
   for (auto [name, v] : {std::pair{"lin_bins", lin_bins}, std::pair{"log_bins", log_bins},
                          std::pair{"eta_bins", eta_bins}})
     require(v >= 1 && v <= 1000000, name, std::to_string(v), "must be in [1, 1000000]");
   require(log_min > 0.0 && log_min < 1.0, "log_min", core::format_value(log_min),
           "must be in (0, 1): the lowest logarithmic edge of a force normalised by its mean");
   if (fits) fit.validate();
-}
-
-std::vector<double> Histogram::centers() const {
-  std::vector<double> c(counts.size());
-  for (std::size_t k = 0; k < c.size(); ++k)
-    c[k] = logarithmic ? std::sqrt(edges[k] * edges[k + 1]) : 0.5 * (edges[k] + edges[k + 1]);
-  return c;
-}
-
-std::vector<double> Histogram::density() const {
-  std::vector<double> d(counts.size(), 0.0);
-  if (n_samples <= 0) return d;
-  for (std::size_t k = 0; k < d.size(); ++k)
-    d[k] = counts[k] / (static_cast<double>(n_samples) * (edges[k + 1] - edges[k]));
-  return d;
-}
-
-std::vector<double> Histogram::density_error() const {
-  std::vector<double> d(counts.size(), 0.0);
-  if (n_samples <= 0) return d;
-  for (std::size_t k = 0; k < d.size(); ++k)
-    d[k] = std::sqrt(counts[k]) / (static_cast<double>(n_samples) * (edges[k + 1] - edges[k]));
-  return d;
-}
-
-Histogram make_histogram(const std::vector<double>& values, double lo, double hi, int n,
-                         bool logarithmic) {
-  assert(n >= 1 && hi > lo && (!logarithmic || lo > 0.0));
-  Histogram h;
-  h.logarithmic = logarithmic;
-  h.edges.resize(static_cast<std::size_t>(n) + 1);
-  for (int k = 0; k <= n; ++k) {
-    const double s = static_cast<double>(k) / n;
-    h.edges[static_cast<std::size_t>(k)] =
-        logarithmic ? lo * std::pow(hi / lo, s) : lo + (hi - lo) * s;
-  }
-  h.edges.front() = lo;
-  h.edges.back() = hi;
-  h.counts.assign(static_cast<std::size_t>(n), 0.0);
-  h.n_samples = static_cast<std::int64_t>(values.size());
-  const std::size_t nb = h.counts.size();
-  const double scale = logarithmic ? n / std::log(hi / lo) : n / (hi - lo);
-  for (double v : values) {
-    if (std::isnan(v)) continue;  // in no bin, and neither under- nor overflow (still in n_samples)
-    if (v < lo) {
-      ++h.underflow;
-    } else if (v > hi) {
-      ++h.overflow;
-    } else {
-      // Bin b holds [e_b, e_{b+1}); the last bin is closed so that the largest value counts.
-      // The arithmetic guess is corrected against the stored edges, so a value on an edge
-      // lands in the bin those edges say.
-      const double g = (logarithmic ? std::log(v / lo) : v - lo) * scale;
-      std::size_t b = g >= static_cast<double>(nb) ? nb - 1 : g > 0.0 ? static_cast<std::size_t>(g) : 0;
-      while (b > 0 && v < h.edges[b]) --b;
-      while (b + 1 < nb && v >= h.edges[b + 1]) ++b;
-      h.counts[b] += 1.0;
-    }
-  }
-  return h;
 }
 
 NormalizedMoments normalized_moments(const std::vector<double>& x) {
@@ -200,45 +130,83 @@ std::int64_t count_triangles(std::size_t n, const std::vector<std::int32_t>& i,
   return count;
 }
 
-AnalysisReport analyze(const core::Packing& p, const AnalysisOptions& opt) {
+namespace {
+// The histograms and scatter data of the force sample (f~n, |ft|, eta of all / weak / strong
+// contacts); returns f~t (empty when <|ft|> = 0), which the fits use too.
+std::vector<double> fill_histograms(AnalysisReport& r, const AnalysisOptions& opt, const std::vector<double>& fnn,
+                                    const std::vector<double>& ft, const std::vector<double>& eta,
+                                    const std::vector<double>& eta_w, const std::vector<double>& eta_s) {
+  std::vector<double> ftn;  // f~t, filled when <|ft|> > 0
+  const std::size_t ns = fnn.size();
+  if (ns > 0) {
+    const double fmax = *std::max_element(fnn.begin(), fnn.end());  // >= 1: the mean is 1
+    r.hist_fn_lin = make_histogram(fnn, 0.0, fmax, opt.lin_bins, false);
+    r.hist_fn_log = make_histogram(fnn, opt.log_min, fmax, opt.log_bins, true);
+    if (r.mean_ft > 0.0) {
+      ftn.resize(ns);
+      for (std::size_t q = 0; q < ns; ++q) ftn[q] = ft[q] / r.mean_ft;
+      const double tmax = *std::max_element(ftn.begin(), ftn.end());
+      r.hist_ft_lin = make_histogram(ftn, 0.0, tmax, opt.lin_bins, false);
+      r.hist_ft_log = make_histogram(ftn, opt.log_min, tmax, opt.log_bins, true);
+    }
+    if (r.frictional) {
+      // Rounding at the Coulomb limit counts in the last bin; real violations as overflow.
+      const auto clipped = [](std::vector<double> v) {
+        for (double& e : v)
+          if (e > 1.0 && e <= 1.0 + kEtaSlack) e = 1.0;
+        return v;
+      };
+      r.hist_eta_lin = make_histogram(clipped(eta), 0.0, 1.0, opt.eta_bins, false);
+      r.hist_eta_weak = make_histogram(clipped(eta_w), 0.0, 1.0, opt.eta_bins, false);
+      r.hist_eta_strong = make_histogram(clipped(eta_s), 0.0, 1.0, opt.eta_bins, false);
+      if (opt.scatter) {
+        r.scatter_fn_normalized = fnn;
+        r.scatter_eta = eta;
+      }
+    } else if (opt.scatter) {
+      r.scatter_fn_normalized = fnn;
+    }
+  }
+  return ftn;
+}
+}  // namespace
+
+AnalysisReport analyze(const core::Packing& p, const AnalysisOptions& opt, const NetworkOptions& network) {
+  return analyze(build_force_network(p, network), opt);
+}
+
+AnalysisReport analyze(const ForceNetwork& net, const AnalysisOptions& opt) {
   opt.validate();
+  require_friction(net, "analysis");
   const auto t_start = Clock::now();
+  const core::Packing& p = net.p();
   AnalysisReport r;
 
-  // ---- what is used ----
-  const double mu = std::isnan(opt.friction) ? p.friction : opt.friction;
-  if (std::isnan(mu))
-    throw core::InputError("analysis", 0, "friction", "unknown",
-                           "the packing does not record mu: give it (--mu; 0 for frictionless)");
-  if (!(std::isfinite(mu) && mu >= 0.0))
-    throw core::InputError("analysis", 0, "friction", core::format_value(mu),
-                           "must be finite and >= 0");
+  // ---- what is used: the network's ----
+  const double mu = net.friction;
   r.friction = mu;
-  r.frictional = mu > 0.0;
-  RattlerOptions ro = default_rattler_options(mu);
-  if (opt.rattler_min_contacts > 0) ro.min_contacts = opt.rattler_min_contacts;
-  ro.force_threshold = opt.rattler_force_threshold;
-  r.rattler_rule = ro.rule();
-  r.rattler_min_contacts = ro.min_contacts;
-  r.mobilized_threshold = opt.mobilized_threshold;
+  r.friction_source = net.friction_source;
+  r.frictional = net.frictional;
+  r.rattler_rule = net.rattler_rule;
+  r.rattler_min_contacts = net.rattler_options.min_contacts;
+  r.mobilized_threshold = net.mobilized_threshold;
 
   // ---- graph ----
   const auto t_graph = Clock::now();
   const std::size_t n = p.size();
-  const RattlerReport rat = find_rattlers(p, ro);
-  r.n_particles = static_cast<std::int64_t>(n);
-  r.n_rattlers = rat.n_rattlers;
-  r.n_nonrattlers = r.n_particles - r.n_rattlers;
+  const RattlerReport& rat = net.rattlers;
+  r.n_particles = net.n_particles;
+  r.n_rattlers = net.n_rattlers;
+  r.n_nonrattlers = net.n_nonrattlers;
   r.rattler_cascade_rounds = rat.cascade_rounds;
-  r.n_contacts = rat.n_active_contacts;
+  r.n_contacts = net.n_contacts;
   const double n_prime = static_cast<double>(r.n_nonrattlers);
-  if (r.n_nonrattlers > 0) r.z = 2.0 * static_cast<double>(r.n_contacts) / n_prime;
+  r.z = net.z;
   {
     std::vector<std::int32_t> ei, ej;
     ei.reserve(static_cast<std::size_t>(r.n_contacts));
     ej.reserve(static_cast<std::size_t>(r.n_contacts));
-    for (std::size_t k = 0; k < p.contacts.size(); ++k)
-      if (rat.contact_active[k]) ei.push_back(p.contacts[k].i), ej.push_back(p.contacts[k].j);
+    for (std::size_t k : net.contacts) ei.push_back(p.contacts[k].i), ej.push_back(p.contacts[k].j);
     r.triangles = count_triangles(n, ei, ej);
   }
   r.packing_fraction = p.packing_fraction();
@@ -283,23 +251,16 @@ AnalysisReport analyze(const core::Packing& p, const AnalysisOptions& opt) {
     double s = 0.0;
     std::int64_t above = 0;
     for (std::size_t q = 0; q < ns; ++q) {
-      eta[q] = ft[q] / (mu * fn[q]);
+      eta[q] = mobilization(fn[q], ft[q], mu);
       s += eta[q];
       if (eta[q] > 1.0 + kEtaSlack) ++above;
     }
     r.n_eta_above_one = above;
     if (ns > 0) r.mean_eta = s / static_cast<double>(ns);
-    std::int64_t nm = 0;
-    for (std::size_t q = 0; q < ns; ++q)
-      if (rat.contact_active[sample[q]] && eta[q] > opt.mobilized_threshold) ++nm;
-    r.n_mobilized = nm;
   }
-  // z_iso (SPEC, Observables): frictional disks have 3 equations per disk and 2 unknowns per
-  // contact, 1 for a fully mobilized one (ft = +-mu fn): 2 Nc - N_m = 3 N' gives
-  // z_iso = 3 + N_m / N'. Frictionless: 2 equations, 1 unknown per contact, z_iso = 4.
-  if (!r.frictional) r.z_iso = 4.0;
-  else if (r.n_nonrattlers > 0) r.z_iso = 3.0 + static_cast<double>(r.n_mobilized) / n_prime;
-  r.delta_z = r.z - r.z_iso;  // NaN propagates when z is undefined
+  r.n_mobilized = net.n_mobilized;  // -1 when frictionless
+  r.z_iso = net.z_iso;
+  r.delta_z = net.delta_z;
 
   // Weak (f~n <= 1) and strong (f~n > 1) subnetworks.
   std::vector<double> fnn(ns);
@@ -312,7 +273,7 @@ AnalysisReport analyze(const core::Packing& p, const AnalysisOptions& opt) {
     if (rat.contact_active[sample[q]]) ++(weak ? weak_active : strong_active);
     if (r.frictional) {
       (weak ? eta_w : eta_s).push_back(eta[q]);
-      if (eta[q] > opt.mobilized_threshold) ++(weak ? mob_w : mob_s);
+      if (net.mobilized[sample[q]]) ++(weak ? mob_w : mob_s);
     }
   }
   r.n_weak = static_cast<std::int64_t>(fn_w.size());
@@ -331,36 +292,7 @@ AnalysisReport analyze(const core::Packing& p, const AnalysisOptions& opt) {
 
   // ---- histograms ----
   const auto t_hist = Clock::now();
-  std::vector<double> ftn;  // f~t, filled when <|ft|> > 0
-  if (ns > 0) {
-    const double fmax = *std::max_element(fnn.begin(), fnn.end());  // >= 1: the mean is 1
-    r.hist_fn_lin = make_histogram(fnn, 0.0, fmax, opt.lin_bins, false);
-    r.hist_fn_log = make_histogram(fnn, opt.log_min, fmax, opt.log_bins, true);
-    if (r.mean_ft > 0.0) {
-      ftn.resize(ns);
-      for (std::size_t q = 0; q < ns; ++q) ftn[q] = ft[q] / r.mean_ft;
-      const double tmax = *std::max_element(ftn.begin(), ftn.end());
-      r.hist_ft_lin = make_histogram(ftn, 0.0, tmax, opt.lin_bins, false);
-      r.hist_ft_log = make_histogram(ftn, opt.log_min, tmax, opt.log_bins, true);
-    }
-    if (r.frictional) {
-      // Rounding at the Coulomb limit counts in the last bin; real violations as overflow.
-      const auto clipped = [](std::vector<double> v) {
-        for (double& e : v)
-          if (e > 1.0 && e <= 1.0 + kEtaSlack) e = 1.0;
-        return v;
-      };
-      r.hist_eta_lin = make_histogram(clipped(eta), 0.0, 1.0, opt.eta_bins, false);
-      r.hist_eta_weak = make_histogram(clipped(eta_w), 0.0, 1.0, opt.eta_bins, false);
-      r.hist_eta_strong = make_histogram(clipped(eta_s), 0.0, 1.0, opt.eta_bins, false);
-      if (opt.scatter) {
-        r.scatter_fn_normalized = fnn;
-        r.scatter_eta = eta;
-      }
-    } else if (opt.scatter) {
-      r.scatter_fn_normalized = fnn;
-    }
-  }
+  const std::vector<double> ftn = fill_histograms(r, opt, fnn, ft, eta, eta_w, eta_s);
   r.hist_s = seconds_since(t_hist);
 
   // ---- fits of P(f~n) and P(f~t) ----

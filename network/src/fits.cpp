@@ -1,6 +1,8 @@
-// Distribution fits of SPEC.md (Fits); the model, weights, bounds and starting values are
+// Distribution fits of docs/fits.md; the model, weights, bounds and starting values are
 // explained in docs/fits.md.
 #include "jamkit/network/fits.hpp"
+#include "jamkit/core/random.hpp"
+#include "jamkit/core/timer.hpp"
 
 #include <algorithm>
 #include <array>
@@ -18,27 +20,12 @@ namespace jamkit::network {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using core::Clock;
+using core::seconds_since;
 
-// splitmix64 (Steele, Lea, Flood 2014): a small, fast, well-mixed generator; the bootstrap
-// draws indices with Lemire's multiply-shift, so the resamples are the same bytes everywhere.
-__extension__ typedef unsigned __int128 Uint128;  // GCC/Clang extension: 64x64 -> 128 multiply
-
-struct SplitMix64 {
-  std::uint64_t state;
-  std::uint64_t next() {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  std::size_t index(std::size_t n) {  // uniform in [0, n) up to a bias of n / 2^64
-    return static_cast<std::size_t>((static_cast<Uint128>(next()) * n) >> 64);
-  }
-};
+// The bootstrap draws indices with core::SplitMix64's unbiased bounded draw (Lemire), so the
+// resamples are the same bytes everywhere.
+using core::SplitMix64;
 
 // 3-point Gauss-Legendre on [-1, 1]: the model is compared with the bin AVERAGE of the density,
 // so the curvature of P inside a bin does not bias b and w (exact for cubics), and the nodes
@@ -122,7 +109,7 @@ struct FitData {
   std::size_t nonempty = 0;
 };
 
-FitData fit_data(const FitHistogram& h, const FitOptions& o) {
+FitData fit_data(const Histogram& h, const FitOptions& o) {
   FitData d;
   const double n = static_cast<double>(h.n_samples);
   for (std::size_t i = 0; i + 1 < h.edges.size(); ++i) {
@@ -255,13 +242,14 @@ bool better(const Solve& a, const Solve& b) {  // converged first, then lower ch
 
 // Starting values from the sample (docs/fits.md): b at the histogram mode, w from the standard
 // deviation as for a generalized normal of exponent delta, N from the quadrature of the form.
-std::array<double, 5> moment_start(const FitHistogram& h, double sigma, double nu, double delta) {
+std::array<double, 5> moment_start(const Histogram& h, double sigma, double nu, double delta) {
+  const std::vector<double> density = h.density();
   std::size_t best = 0;
   double best_d = -1.0;
-  for (std::size_t i = 0; i < h.density.size(); ++i) {
-    const double lo = i > 0 ? h.density[i - 1] : h.density[i];
-    const double hi = i + 1 < h.density.size() ? h.density[i + 1] : h.density[i];
-    const double smooth = (lo + 2.0 * h.density[i] + hi) / 4.0;
+  for (std::size_t i = 0; i < density.size(); ++i) {
+    const double lo = i > 0 ? density[i - 1] : density[i];
+    const double hi = i + 1 < density.size() ? density[i + 1] : density[i];
+    const double smooth = (lo + 2.0 * density[i] + hi) / 4.0;
     if (smooth > best_d) best_d = smooth, best = i;
   }
   const double mode = 0.5 * (h.edges[best] + h.edges[best + 1]);
@@ -278,7 +266,7 @@ FnFit to_fit(const Solve& s, bool delta_fixed, int starts, long k_free) {
   f.chi2 = s.rep.chi2;
   f.chi2_red = s.rep.chi2_reduced;
   f.dof = s.rep.dof;
-  f.aic = std::isfinite(f.chi2) ? f.chi2 + 2.0 * static_cast<double>(k_free) : kFitNaN;
+  f.aic = std::isfinite(f.chi2) ? f.chi2 + 2.0 * static_cast<double>(k_free) : core::kNaN;
   f.converged = s.rep.converged;
   f.termination = solvers::to_string(s.rep.termination);
   f.iterations = s.rep.iterations;
@@ -286,7 +274,7 @@ FnFit to_fit(const Solve& s, bool delta_fixed, int starts, long k_free) {
   f.covariance_rank = s.rep.covariance_rank;
   const double inflate = std::sqrt(std::max(1.0, std::isfinite(f.chi2_red) ? f.chi2_red : 1.0));
   std::array<double, 5> err;
-  err.fill(kFitNaN);
+  err.fill(core::kNaN);
   std::size_t jj = 0;
   for (int j = 0; j < 5; ++j) {
     if (delta_fixed && j == kDelta) continue;
@@ -332,7 +320,7 @@ double population_sigma(std::span<const double> s) {
 
 std::vector<double> resample(std::span<const double> s, SplitMix64& rng) {
   std::vector<double> r(s.size());
-  for (auto& x : r) x = s[rng.index(s.size())];
+  for (auto& x : r) x = s[static_cast<std::size_t>(rng.bounded(s.size()))];
   const double mean = std::accumulate(r.begin(), r.end(), 0.0) / static_cast<double>(r.size());
   if (mean > 0.0)
     for (auto& x : r) x /= mean;  // the estimator renormalises to unit mean: so does each resample
@@ -341,7 +329,7 @@ std::vector<double> resample(std::span<const double> s, SplitMix64& rng) {
 
 template <class Get>
 double sample_std(const std::vector<std::array<double, 5>>& v, Get get) {
-  if (v.size() < 2) return kFitNaN;
+  if (v.size() < 2) return core::kNaN;
   double m = 0.0;
   for (const auto& a : v) m += get(a);
   m /= static_cast<double>(v.size());
@@ -406,17 +394,10 @@ FtShape ft_constraints(double b) {
 
 double ft_density(double b, double f) { return f < 0.0 ? 0.0 : std::exp(ft_log_density(b, f)); }
 
-FitHistogram density_histogram(std::span<const double> samples, int bins, double upper) {
+Histogram density_histogram(std::span<const double> samples, int bins, double upper) {
   // The binning is the analysis's (make_histogram), so a fitted histogram and the one reported
-  // next to it count alike; the fit keeps densities and their Poisson errors precomputed.
-  const Histogram b = make_histogram(std::vector<double>(samples.begin(), samples.end()), 0.0, upper, bins, false);
-  FitHistogram h;
-  h.n_samples = samples.size();
-  h.edges = b.edges;
-  h.counts = b.counts;
-  h.density = b.density();
-  h.sigma = b.density_error();
-  return h;
+  // next to it count alike.
+  return make_histogram(std::vector<double>(samples.begin(), samples.end()), 0.0, upper, bins, false);
 }
 
 FnFitReport fit_normal_forces(std::span<const double> fn_normalized, const FitOptions& options) {
@@ -500,7 +481,7 @@ FnFitReport fit_normal_forces(std::span<const double> fn_normalized, const FitOp
     std::vector<std::array<double, 5>> values;
     for (int r = 0; r < options.bootstrap_resamples; ++r) {
       const auto res = resample(fn_normalized, rng);
-      const FitHistogram h = density_histogram(res, bins, upper);
+      const Histogram h = density_histogram(res, bins, upper);
       const FitData d = fit_data(h, options);
       if (d.lo.size() < 6) continue;
       const Solve s = solve_fn(d, std::nullopt, free.value, options.max_iterations);

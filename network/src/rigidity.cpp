@@ -1,9 +1,10 @@
-// Equilibrium matrix and its rank. Signs (SPEC.md, Data; derivation in docs/rigidity.md): for a
+// Equilibrium matrix and its rank. Signs (docs/run-file.md; derivation in docs/rigidity.md): for a
 // contact (i, j) with n from i to j and t = z x n, the force on i is -fn n + ft t and on j
 // +fn n - ft t; the torque on each is r ft, so the row tau/r of either disk gets +1 * ft.
 //   column fn:  rows of i: (-n_x, -n_y, 0)    rows of j: (+n_x, +n_y, 0)
 //   column ft:  rows of i: (+t_x, +t_y, +1)   rows of j: (-t_x, -t_y, +1)
 #include "jamkit/network/rigidity.hpp"
+#include "jamkit/core/timer.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -21,15 +22,7 @@ const char* to_string(EquilibriumVariant v) {
   return "unknown";
 }
 
-void RigidityOptions::validate() const {
-  if (!std::isnan(friction) && !(friction >= 0.0 && std::isfinite(friction)))
-    throw core::InputError("", 0, "friction", core::format_value(friction), "must be finite and >= 0");
-  if (!(mobilized_threshold > 0.0 && mobilized_threshold <= 1.0))
-    throw core::InputError("", 0, "mobilized_threshold", core::format_value(mobilized_threshold), "must be in (0, 1]");
-  if (rattler_min_contacts < -1)
-    throw core::InputError("", 0, "rattler_min_contacts", std::to_string(rattler_min_contacts), "must be >= 0 (-1: default)");
-  rank.validate();
-}
+void RigidityOptions::validate() const { rank.validate(); }
 
 EquilibriumMatrix build_equilibrium_matrix(const core::Packing& p, const RattlerReport& rattlers,
                                            EquilibriumVariant variant, double mu, double mobilized_threshold) {
@@ -50,7 +43,7 @@ EquilibriumMatrix build_equilibrium_matrix(const core::Packing& p, const Rattler
     if (variant == EquilibriumVariant::frictionless) {
       m.column_contact.push_back(static_cast<std::int64_t>(c)), m.column_kind.push_back('n');
       m.column_sign.push_back(0.0), m.forces.push_back(ct.fn);
-    } else if (can_mobilize && std::abs(ct.ft) > mobilized_threshold * mu * ct.fn) {
+    } else if (can_mobilize && mobilization(ct.fn, ct.ft, mu) > mobilized_threshold) {
       const double s = ct.ft >= 0.0 ? 1.0 : -1.0;
       m.column_contact.push_back(static_cast<std::int64_t>(c)), m.column_kind.push_back('m');
       m.column_sign.push_back(s), m.forces.push_back(ct.fn);
@@ -91,14 +84,16 @@ EquilibriumMatrix build_equilibrium_matrix(const core::Packing& p, const Rattler
   return m;
 }
 
-namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+EquilibriumMatrix build_equilibrium_matrix(const ForceNetwork& net, EquilibriumVariant variant) {
+  return build_equilibrium_matrix(net.p(), net.rattlers, variant, net.friction, net.mobilized_threshold);
 }
 
-VariantReport analyze_variant(const core::Packing& p, const RattlerReport& rat, EquilibriumVariant v, double mu,
-                              const RigidityOptions& opt) {
+namespace {
+
+using core::seconds_since;
+
+VariantReport analyze_variant(const ForceNetwork& net, EquilibriumVariant v, const RigidityOptions& opt) {
+  const double mu = net.friction;
   VariantReport r;
   r.variant = to_string(v);
   if (v == EquilibriumVariant::mobilized && !(mu > 0.0 && std::isfinite(mu))) {
@@ -106,7 +101,7 @@ VariantReport analyze_variant(const core::Packing& p, const RattlerReport& rat, 
     return r;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const EquilibriumMatrix m = build_equilibrium_matrix(p, rat, v, mu, opt.mobilized_threshold);
+  const EquilibriumMatrix m = build_equilibrium_matrix(net, v);
   r.build_s = seconds_since(t0);
   r.equations = m.a.rows();
   r.unknowns = m.a.cols();
@@ -137,41 +132,31 @@ VariantReport analyze_variant(const core::Packing& p, const RattlerReport& rat, 
 
 }  // namespace
 
-RigidityReport analyze_rigidity(const core::Packing& p, const RigidityOptions& opt) {
+RigidityReport analyze_rigidity(const core::Packing& p, const RigidityOptions& opt, const NetworkOptions& network) {
+  return analyze_rigidity(build_force_network(p, network), opt);
+}
+
+RigidityReport analyze_rigidity(const ForceNetwork& net, const RigidityOptions& opt) {
   opt.validate();
   const auto t0 = std::chrono::steady_clock::now();
   RigidityReport r;
-  const double mu = std::isnan(opt.friction) ? p.friction : opt.friction;
+  const double mu = net.friction;
   r.friction = mu;
-  r.mobilized_threshold = opt.mobilized_threshold;
+  r.friction_source = net.friction_source;
+  r.mobilized_threshold = net.mobilized_threshold;
   r.rank_backend = solvers::to_string(opt.rank.backend);
-  RattlerOptions ropt = default_rattler_options(mu);
-  if (opt.rattler_min_contacts >= 0) ropt.min_contacts = opt.rattler_min_contacts;
-  r.rattler_rule = ropt.rule();
-  const RattlerReport rat = find_rattlers(p, ropt);
-  r.n_particles = static_cast<std::int64_t>(p.size());
-  r.n_rattlers = rat.n_rattlers;
-  r.n_nonrattlers = r.n_particles - r.n_rattlers;
-  r.n_contacts = rat.n_active_contacts;
-  if (mu > 0.0 && std::isfinite(mu)) {
-    r.n_mobilized = 0;
-    for (std::size_t c = 0; c < p.contacts.size(); ++c)
-      if (rat.contact_active[c] && std::abs(p.contacts[c].ft) > opt.mobilized_threshold * mu * p.contacts[c].fn)
-        ++r.n_mobilized;
-  } else if (mu == 0.0) {
-    r.n_mobilized = 0;
-  }
-  if (r.n_nonrattlers > 0) {
-    const double np = static_cast<double>(r.n_nonrattlers);
-    r.z = 2.0 * static_cast<double>(r.n_contacts) / np;
-    // SPEC.md: z_iso = 3 + N_m / N' (frictional), 4 (frictionless).
-    if (mu == 0.0) r.z_iso = 4.0;
-    else if (r.n_mobilized >= 0) r.z_iso = 3.0 + static_cast<double>(r.n_mobilized) / np;
-    r.delta_z = r.z - r.z_iso;
-  }
-  r.frictional = analyze_variant(p, rat, EquilibriumVariant::frictional, mu, opt);
-  r.frictionless = analyze_variant(p, rat, EquilibriumVariant::frictionless, mu, opt);
-  r.mobilized = analyze_variant(p, rat, EquilibriumVariant::mobilized, mu, opt);
+  r.rattler_rule = net.rattler_rule;
+  r.n_particles = net.n_particles;
+  r.n_rattlers = net.n_rattlers;
+  r.n_nonrattlers = net.n_nonrattlers;
+  r.n_contacts = net.n_contacts;
+  r.n_mobilized = net.frictional ? net.n_mobilized : mu == 0.0 ? 0 : -1;
+  r.z = net.z;
+  r.z_iso = net.z_iso;
+  r.delta_z = net.delta_z;
+  r.frictional = analyze_variant(net, EquilibriumVariant::frictional, opt);
+  r.frictionless = analyze_variant(net, EquilibriumVariant::frictionless, opt);
+  r.mobilized = analyze_variant(net, EquilibriumVariant::mobilized, opt);
   r.total_s = seconds_since(t0);
   return r;
 }

@@ -13,12 +13,13 @@
 #include <stdexcept>
 
 #include "jamkit/core/error.hpp"
+#include "jamkit/solvers/sparse_matrix.hpp"  // kNaN
+#include "jamkit/core/timer.hpp"
 
 namespace jamkit::solvers {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // GSL's default handler aborts the process on any error; jamkit translates status codes into
 // Report fields instead. Switched off once, before the first GSL call.
@@ -198,20 +199,6 @@ void covariance(Context& ctx, LeastSquaresReport& rep, double rank_tol) {
 }
 
 }  // namespace
-
-std::string to_string(Termination t) {
-  switch (t) {
-    case Termination::not_run: return "not_run";
-    case Termination::small_step: return "small_step";
-    case Termination::small_gradient: return "small_gradient";
-    case Termination::max_iterations: return "max_iterations";
-    case Termination::no_progress: return "no_progress";
-    case Termination::evaluation_failed: return "evaluation_failed";
-    case Termination::invalid_problem: return "invalid_problem";
-    case Termination::backend_error: return "backend_error";
-  }
-  return "unknown";
-}
 
 void LeastSquaresOptions::validate() const {
   auto bad = [](const std::string& field, double v, const std::string& rule) {

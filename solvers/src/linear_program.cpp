@@ -17,6 +17,7 @@
 #include <initializer_list>
 
 #include "jamkit/core/error.hpp"
+#include "jamkit/core/timer.hpp"
 #include "lp_factor.hpp"
 
 namespace jamkit::solvers {
@@ -47,9 +48,7 @@ void LpOptions::validate() const {
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
+using core::seconds_since;
 
 double inf_norm(std::span<const double> v) {
   double m = 0.0;

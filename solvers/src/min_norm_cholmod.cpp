@@ -9,13 +9,12 @@
 
 #include "cholmod_support.hpp"
 #include "jamkit/solvers/min_norm.hpp"
+#include "jamkit/core/timer.hpp"
 
 namespace jamkit::solvers {
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
+using core::seconds_since;
 
 }  // namespace
 

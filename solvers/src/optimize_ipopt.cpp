@@ -1,5 +1,5 @@
 // Ipopt backend for solvers::optimize: a TNLP over the Program, its status codes translated into
-// OptimizeStatus. The only file that includes Ipopt headers (STYLE.md 2).
+// OptimizeStatus. The only file that includes Ipopt headers (ARCHITECTURE.md, solver backends).
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
@@ -13,21 +13,6 @@
 
 namespace jamkit::solvers {
 
-const char* to_string(OptimizeStatus s) {
-  switch (s) {
-    case OptimizeStatus::optimal: return "optimal";
-    case OptimizeStatus::acceptable: return "acceptable";
-    case OptimizeStatus::infeasible: return "infeasible";
-    case OptimizeStatus::unbounded: return "unbounded";
-    case OptimizeStatus::max_iterations: return "max_iterations";
-    case OptimizeStatus::max_time: return "max_time";
-    case OptimizeStatus::too_few_degrees_of_freedom: return "too_few_degrees_of_freedom";
-    case OptimizeStatus::invalid_problem: return "invalid_problem";
-    case OptimizeStatus::failed: return "failed";
-    case OptimizeStatus::not_run: return "not_run";
-  }
-  return "unknown";
-}
 
 void OptimizeOptions::validate() const {
   auto positive = [](const char* field, double v) {

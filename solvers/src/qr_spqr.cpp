@@ -1,5 +1,5 @@
 // SuiteSparse SPQR backend: rank, null space and least squares. The only file that includes
-// SuiteSparse headers (STYLE.md 2).
+// SuiteSparse headers (ARCHITECTURE.md, solver backends).
 //
 // Rank: SPQR factors A^T E = Q R with Heath's rank detection — a column whose remaining norm is
 // below the tolerance is declared dependent and dropped, so R has rank(A) live rows. The null
@@ -14,6 +14,7 @@
 
 #include "cholmod_support.hpp"
 #include "jamkit/solvers/rank.hpp"
+#include "jamkit/core/timer.hpp"
 #include "jamkit/solvers/sparse_least_squares.hpp"
 
 namespace jamkit::solvers {
@@ -23,9 +24,7 @@ using detail::Long;
 using detail::to_cholmod;
 using Common = detail::CholmodCommon;
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
+using core::seconds_since;
 
 // SPQR's default threshold, written out so that the report can state it even for matrices
 // that SPQR never sees (empty ones): 20 (m + n) eps max_j ||column j||.

@@ -15,10 +15,10 @@ using namespace jamkit;
 namespace {
 
 network::AnalysisReport run(const core::Packing& p, double mu, int rattler_min = 0) {
-  network::AnalysisOptions o;
-  o.friction = mu;
-  o.rattler_min_contacts = rattler_min;
-  return network::analyze(p, o);
+  network::NetworkOptions n;
+  n.friction = mu;
+  n.rattler_min_contacts = rattler_min;
+  return network::analyze(p, network::AnalysisOptions{}, n);
 }
 
 core::Packing disks(std::vector<double> x, std::vector<double> y, double box = 100.0) {
@@ -141,10 +141,10 @@ TEST_CASE("frictional triangle with one fully mobilized contact", "[unit][known-
   CHECK(r.hist_eta_weak.n_samples == 2);
   CHECK(r.hist_eta_strong.n_samples == 1);
   // A stricter threshold: eta = 1 is not above 1.
-  network::AnalysisOptions o;
+  network::NetworkOptions o;
   o.friction = 0.5;
   o.mobilized_threshold = 1.0;
-  CHECK(network::analyze(p, o).n_mobilized == 0);
+  CHECK(network::analyze(p, {}, o).n_mobilized == 0);
 }
 
 TEST_CASE("rattler cascade leaves the rigid core and its triangles", "[unit][known-answer]") {
@@ -239,18 +239,20 @@ TEST_CASE("no contacts and a single contact", "[unit][known-answer]") {
 
 TEST_CASE("unknown or invalid friction and bad options are input errors", "[unit]") {
   auto p = test::square_lattice(3);
-  network::AnalysisOptions o;
-  CHECK_THROWS_AS(network::analyze(p, o), core::InputError);  // mu unknown
+  network::NetworkOptions n;
+  CHECK_THROWS_AS(network::analyze(p, {}, n), core::InputError);  // mu unknown
   p.friction = 0.4;
-  CHECK(network::analyze(p, o).friction == 0.4);
-  o.friction = 0.0;  // the option overrides the packing's mu
-  CHECK(network::analyze(p, o).friction == 0.0);
-  o.friction = -1.0;
-  CHECK_THROWS_WITH(o.validate(), Catch::Contains("friction"));
-  o = {};
-  o.mobilized_threshold = 1.5;
-  CHECK_THROWS_WITH(o.validate(), Catch::Contains("mobilized_threshold"));
-  o = {};
+  CHECK(network::analyze(p, {}, n).friction == 0.4);
+  CHECK(network::analyze(p, {}, n).friction_source == "packing");
+  n.friction = 0.0;  // the option overrides the packing's mu
+  CHECK(network::analyze(p, {}, n).friction == 0.0);
+  CHECK(network::analyze(p, {}, n).friction_source == "options");
+  n.friction = -1.0;
+  CHECK_THROWS_WITH(n.validate(), Catch::Contains("friction"));
+  n = {};
+  n.mobilized_threshold = 1.5;
+  CHECK_THROWS_WITH(n.validate(), Catch::Contains("mobilized_threshold"));
+  network::AnalysisOptions o;
   o.log_min = 0.0;
   CHECK_THROWS_AS(o.validate(), core::InputError);
   o = {};

@@ -19,8 +19,9 @@ TEST_CASE("forces of a periodic ring are unique once the stress is fixed", "[uni
   network::IndeterminacyOptions o;
   o.range_solver = GENERATE(network::RangeSolver::ipm, network::RangeSolver::ipopt);
   o.contacts = -1;
-  o.rattler_min_contacts = 2;
-  const auto r = network::analyze_indeterminacy(p, o);
+  network::NetworkOptions two;
+  two.rattler_min_contacts = 2;
+  const auto r = network::analyze_indeterminacy(p, o, two);
   REQUIRE(r.n_sampled == 4);
   CHECK(r.n_failed == 0);
   CHECK(r.observed_feasible);
@@ -93,9 +94,10 @@ TEST_CASE("friction widens the admissible ranges", "[unit][property]") {
   o.contacts = 6;
   o.seed = 11;
   const auto fr = network::analyze_indeterminacy(p, o);
-  o.friction = 0.0;
-  o.rattler_min_contacts = 3;
-  const auto fl = network::analyze_indeterminacy(p, o);
+  network::NetworkOptions frictionless;
+  frictionless.friction = 0.0;
+  frictionless.rattler_min_contacts = 3;
+  const auto fl = network::analyze_indeterminacy(p, o, frictionless);
   REQUIRE(fr.ranges.size() == fl.ranges.size());
   for (std::size_t k = 0; k < fr.ranges.size(); ++k) {
     CHECK(fr.ranges[k].contact == fl.ranges[k].contact);  // same seed, same sample
@@ -130,15 +132,16 @@ TEST_CASE("an empty admissible set is reported, not crashed on", "[unit][known-a
   network::IndeterminacyOptions o;
   o.range_solver = GENERATE(network::RangeSolver::ipm, network::RangeSolver::ipopt);
   o.contacts = -1;
-  o.rattler_min_contacts = 2;
-  const auto r = network::analyze_indeterminacy(p, o);
+  network::NetworkOptions two;
+  two.rattler_min_contacts = 2;
+  const auto r = network::analyze_indeterminacy(p, o, two);
   CHECK(r.admissible_set_empty);
   CHECK(r.distance_status == "infeasible");
   CHECK_FALSE(r.observed_feasible);
   CHECK(r.n_failed == 3);
   // Without the distance QP the LPs themselves say infeasible.
   o.distance = false;
-  const auto r2 = network::analyze_indeterminacy(p, o);
+  const auto r2 = network::analyze_indeterminacy(p, o, two);
   for (const auto& c : r2.ranges) CHECK(c.status_min == "infeasible");
 }
 

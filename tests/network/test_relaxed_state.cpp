@@ -81,15 +81,16 @@ TEST_CASE("a relaxed jamkit state satisfies A f = 0 to its relaxation tolerance"
   // The same forces judged with a smaller mu: the contacts with |ft| > mu' fn are outside the
   // cone while balance still holds. The distance to the admissible set is at least the distance
   // to the half-space of the worst violated Coulomb row, (|ft| - mu' fn) / sqrt(1 + mu'^2).
-  io.friction = 0.9 * mu;
+  network::NetworkOptions smaller;
+  smaller.friction = 0.9 * mu;
   io.distance = true;
-  const auto bad = network::analyze_indeterminacy(s.packing, io);
+  const auto bad = network::analyze_indeterminacy(s.packing, io, smaller);
   double worst = 0.0, norm_sq = 0.0;
   for (const auto& c : s.packing.contacts)
-    if (c.fn > 0.0) worst = std::max(worst, std::abs(c.ft) - io.friction * c.fn);
+    if (c.fn > 0.0) worst = std::max(worst, std::abs(c.ft) - smaller.friction * c.fn);
   for (const auto& c : s.packing.contacts)
     if (c.fn > 0.0) norm_sq += c.fn * c.fn + c.ft * c.ft;  // an upper bound on |f| over A's columns
-  const double lower = worst / std::sqrt(1.0 + io.friction * io.friction) / std::sqrt(norm_sq);
+  const double lower = worst / std::sqrt(1.0 + smaller.friction * smaller.friction) / std::sqrt(norm_sq);
   REQUIRE(lower > 1e-4);
   CHECK_FALSE(bad.observed_feasible);
   CHECK_FALSE(bad.admissible_set_empty);

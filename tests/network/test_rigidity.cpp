@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "jamkit/core/error.hpp"
 #include "jamkit/network/rigidity.hpp"
 #include "network/rigidity_packings.hpp"
 
@@ -14,11 +15,14 @@ namespace {
 struct SparseQr { static constexpr RankBackend backend = RankBackend::sparse_qr; };
 struct DenseSvd { static constexpr RankBackend backend = RankBackend::dense_svd; };
 
-network::RigidityOptions options(RankBackend b, int rattler_min = -1) {
+// The rigidity of p's network (mu: p.friction) with rank backend b and rattler rule rattler_min
+// (0: the default for mu).
+network::RigidityReport rigidity(const core::Packing& p, RankBackend b, int rattler_min = 0) {
   network::RigidityOptions o;
   o.rank.backend = b;
-  o.rattler_min_contacts = rattler_min;
-  return o;
+  network::NetworkOptions n;
+  n.rattler_min_contacts = rattler_min;
+  return network::analyze_rigidity(p, o, n);
 }
 }  // namespace
 
@@ -51,7 +55,7 @@ TEMPLATE_TEST_CASE("triangular lattice under isotropic compression: counts by ha
   // w_i + w_j = 0 on a triangle forces w = 0), so rank = 3N - 2 frictional, 2N - 2 frictionless:
   // indeterminacy 2Nc - (3N - 2) = 3N + 2 = 110, and Nc - (2N - 2) = N + 2 = 38.
   const auto p = test::triangular_lattice(6, 6, 1e-3);
-  const auto r = network::analyze_rigidity(p, options(TestType::backend));
+  const auto r = rigidity(p, TestType::backend);
   CHECK(r.n_nonrattlers == 36);
   CHECK(r.n_contacts == 108);
   CHECK(r.z == Approx(6.0));
@@ -83,7 +87,7 @@ TEMPLATE_TEST_CASE("open three-disk chain is rank deficient", "[unit][known-answ
   p.angle.assign(3, 0.0);
   p.contacts = {{.i = 0, .j = 1, .fn = 0.1}, {.i = 1, .j = 2, .fn = 0.1}};
   p.friction = 0.5;
-  const auto r = network::analyze_rigidity(p, options(TestType::backend, 1));
+  const auto r = rigidity(p, TestType::backend, 1);
   CHECK(r.frictional.rank == 4);
   CHECK(r.frictional.indeterminacy == 0);
   CHECK(r.frictional.floppy_modes_total == 5);
@@ -99,7 +103,7 @@ TEMPLATE_TEST_CASE("periodic three-disk ring carries one self-stress", "[unit][k
   // frictionless rank is 2 (rank-deficient columns) and the uniform fn is the one self-stress.
   // Frictional: ft must vanish (Fy rows force equal ft, the torque rows 2 ft = 0): rank 5.
   const auto p = test::periodic_ring(3, 0.01, 0.5);
-  const auto r = network::analyze_rigidity(p, options(TestType::backend, 2));
+  const auto r = rigidity(p, TestType::backend, 2);
   CHECK(r.n_contacts == 3);
   CHECK(r.frictionless.rank == 2);
   CHECK(r.frictionless.indeterminacy == 1);
@@ -151,8 +155,8 @@ TEST_CASE("mobilized variant is skipped when mu is unknown", "[unit]") {
 TEST_CASE("sparse and dense ranks agree on random packings", "[unit][property]") {
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
     const auto p = test::random_packing(14 + static_cast<int>(seed % 6), seed);
-    const auto s = network::analyze_rigidity(p, options(RankBackend::sparse_qr));
-    const auto d = network::analyze_rigidity(p, options(RankBackend::dense_svd));
+    const auto s = rigidity(p, RankBackend::sparse_qr);
+    const auto d = rigidity(p, RankBackend::dense_svd);
     INFO("seed " << seed << " contacts " << s.n_contacts);
     for (auto [a, b] : {std::pair{&s.frictional, &d.frictional}, {&s.frictionless, &d.frictionless},
                         {&s.mobilized, &d.mobilized}}) {
@@ -173,20 +177,23 @@ TEST_CASE("balanced forces of a perturbed lattice satisfy A f = 0", "[unit][prop
 }
 
 TEST_CASE("rigidity options are validated", "[unit]") {
-  network::RigidityOptions o;
+  network::NetworkOptions o;
   o.mobilized_threshold = 1.5;
-  CHECK_THROWS(o.validate());
+  CHECK_THROWS_AS(o.validate(), core::InputError);
   o = {};
   o.friction = -1.0;
-  CHECK_THROWS(o.validate());
+  CHECK_THROWS_AS(o.validate(), core::InputError);
+  network::RigidityOptions r;
+  r.rank.tolerance = std::nan("");
+  CHECK_THROWS_AS(r.validate(), core::InputError);
 }
 
 TEST_CASE("kagome lattice is balanced and has z = 4", "[unit][known-answer]") {
   // 3 x 4 x 4 = 48 disks, 2 contacts per disk. Frictional counts: 192 - 144 + 2 = 50 expected
   // self-stresses if only the translations were floppy; the dense reference must agree.
   const auto p = test::kagome_lattice(4, 4, 1e-3);
-  const auto s = network::analyze_rigidity(p, options(RankBackend::sparse_qr));
-  const auto d = network::analyze_rigidity(p, options(RankBackend::dense_svd));
+  const auto s = rigidity(p, RankBackend::sparse_qr);
+  const auto d = rigidity(p, RankBackend::dense_svd);
   CHECK(s.n_nonrattlers == 48);
   CHECK(s.n_contacts == 96);
   CHECK(s.z == Approx(4.0));

@@ -162,7 +162,7 @@ TEST_CASE("failures are reported, never thrown", "[solvers][least_squares][unit]
   const auto nan = solvers::solve_least_squares(bad, x0, {});
   CHECK(nan.termination == solvers::Termination::evaluation_failed);
   CHECK_FALSE(nan.converged);
-  CHECK(solvers::to_string(nan.termination) == "evaluation_failed");
+  CHECK(solvers::to_string(nan.termination) == "evaluation_failed");  // std::string: compares text
 
   auto few = line.problem(true);
   few.n_parameters = 7;  // more parameters than residuals

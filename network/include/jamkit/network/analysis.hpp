@@ -1,13 +1,14 @@
-// jamkit::network::analyze — the contact-network observables of one packing (SPEC.md,
-// Observables; definitions as implemented in docs/analysis.md).
+// jamkit::network::analyze — the contact-network observables of one packing (definitions
+// as implemented: docs/analysis.md).
 //
 // Hides: the contact graph (CSR adjacency over non-rattlers), rattler removal, triangle
 // counting, the moments, the histograms. The input is a plain core::Packing, whichever engine
 // made it; nothing here reads files.
 //
-//   network::AnalysisOptions opt;              // SPEC defaults; opt.friction overrides p.friction
+//   const network::ForceNetwork net = network::build_force_network(packing, {});  // mu: p.friction
+//   network::AnalysisOptions opt;              // docs/analysis.md defaults
 //   opt.validate();                            // throws core::InputError naming the field
-//   network::AnalysisReport r = network::analyze(packing, opt);
+//   network::AnalysisReport r = network::analyze(net, opt);
 //   if (!std::isnan(r.fn_skewness)) use(r.z, r.delta_z, r.hist_fn_lin.density());
 //
 // Undefined values (moments of identical forces, mobilization when mu = 0, z without
@@ -21,20 +22,15 @@
 
 #include "jamkit/core/packing.hpp"
 #include "jamkit/network/fits.hpp"
+#include "jamkit/network/force_network.hpp"
+#include "jamkit/network/histogram.hpp"
 #include "jamkit/network/rattlers.hpp"
 
 namespace jamkit::network {
 
+// What the analysis computes from a network; the network itself (mu, rattler rule, mobilization
+// threshold) is defined by NetworkOptions (force_network.hpp).
 struct AnalysisOptions {
-  // Friction coefficient mu; NaN = take the packing's. One of the two must be known (>= 0).
-  double friction = core::kNaN;
-  // Rattler rule: fewer than this many force-bearing contacts; 0 = SPEC default for the
-  // friction used (2 frictional, 3 frictionless).
-  int rattler_min_contacts = 0;
-  // A contact bears force (for the rattler rule) when fn > this * <fn>; 0 = any fn > 0.
-  double rattler_force_threshold = 0.0;
-  // eta = |ft| / (mu fn) above this counts as fully mobilized (SPEC: 0.99).
-  double mobilized_threshold = 0.99;
   // Histograms. Linear bins of f~n and f~t span [0, largest value]; logarithmic bins span
   // [log_min, largest value] (values below log_min are counted as underflow). eta: [0, 1].
   int lin_bins = 50;         // more bins: finer P(f), larger Poisson errors per bin
@@ -52,25 +48,10 @@ struct AnalysisOptions {
   void validate() const;
 };
 
-// A histogram with edges (n + 1) and counts (n). Densities are counts / (n_samples * width),
-// so that they integrate to the fraction of samples inside the range; errors are Poisson.
-struct Histogram {
-  std::vector<double> edges;
-  std::vector<double> counts;
-  std::int64_t n_samples = 0;  // all samples offered, including under- and overflow
-  std::int64_t underflow = 0;
-  std::int64_t overflow = 0;
-  bool logarithmic = false;
-
-  bool empty() const { return counts.empty(); }
-  std::vector<double> centers() const;  // arithmetic (linear) or geometric (log) bin centres
-  std::vector<double> density() const;
-  std::vector<double> density_error() const;
-};
-
 struct AnalysisReport {
   // What was used.
   double friction = core::kNaN;               // mu
+  std::string friction_source;                // where mu came from (ForceNetwork::friction_source)
   bool frictional = false;                    // mu > 0
   std::string rattler_rule;                   // RattlerOptions::rule()
   int rattler_min_contacts = -1;
@@ -124,9 +105,11 @@ struct AnalysisReport {
          total_s = core::kNaN;
 };
 
-// Throws core::InputError when mu is unknown (neither options nor packing give it) or invalid.
-// The packing must satisfy core::validate_packing (checked by its readers).
-AnalysisReport analyze(const core::Packing& p, const AnalysisOptions& opt);
+// The analysis of a network (its mu, rattlers, Nc, z, z_iso, N_m are the network's). Throws
+// core::InputError when its mu is unknown or `opt` is invalid.
+AnalysisReport analyze(const ForceNetwork& net, const AnalysisOptions& opt);
+// The same on the network of `p` under `network` (build_force_network).
+AnalysisReport analyze(const core::Packing& p, const AnalysisOptions& opt, const NetworkOptions& network = {});
 
 // Population moments of a sample normalised by its mean: sigma, skewness gamma1 = m3/m2^1.5,
 // excess kurtosis gamma2 = m4/m2^2 - 3 of x_k / <x>. sigma = 0 and the shape moments NaN when
@@ -147,11 +130,5 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b);
 // of the edges oriented low -> high, each triangle u < v < w counted once at its edge (u, v).
 std::int64_t count_triangles(std::size_t n, const std::vector<std::int32_t>& i,
                              const std::vector<std::int32_t>& j);
-
-// Histograms over fixed edges: [lo, hi] split into n bins, linear or logarithmic. Contract
-// (asserted): n >= 1, hi > lo, and lo > 0 for logarithmic bins.
-// The last bin includes hi.
-Histogram make_histogram(const std::vector<double>& values, double lo, double hi, int n,
-                         bool logarithmic);
 
 }  // namespace jamkit::network

@@ -1,4 +1,4 @@
-// jamkit::network distribution fits: P(f~n) and P(f~t) of SPEC.md (Fits), paper Eqs. (1), (2).
+// jamkit::network distribution fits: P(f~n) and P(f~t) of docs/fits.md, paper Eqs. (1), (2).
 //
 //   P(f~n) = (1/N) f~n^nu exp(-|(f~n - b)/w|^delta)     five parameters nu, b, w, delta, N
 //   P(f~t) = (1/N) exp(-(f~t/w - b)^2)                   b free; w(b), N(b) from int P = 1 and
@@ -19,6 +19,9 @@
 // exceptions; undefined numbers are NaN (JSON null). Details in docs/fits.md.
 #pragma once
 
+#include "jamkit/core/packing.hpp"  // core::kNaN
+#include "jamkit/network/histogram.hpp"
+
 #include <cstdint>
 #include <limits>
 #include <span>
@@ -27,7 +30,6 @@
 
 namespace jamkit::network {
 
-inline constexpr double kFitNaN = std::numeric_limits<double>::quiet_NaN();
 
 // How bins without counts enter the weighted fit (their Poisson variance is 0).
 enum class EmptyBins {
@@ -57,11 +59,11 @@ struct FitOptions {
 
 // Parameters of P(f~n); also used for their standard errors.
 struct FnParameters {
-  double nu = kFitNaN;
-  double b = kFitNaN;
-  double w = kFitNaN;
-  double delta = kFitNaN;
-  double N = kFitNaN;
+  double nu = core::kNaN;
+  double b = core::kNaN;
+  double w = core::kNaN;
+  double delta = core::kNaN;
+  double N = core::kNaN;
 };
 
 // Evaluates the fitted form at f >= 0 (0 outside the support of f^nu at f = 0 when nu > 0).
@@ -70,8 +72,8 @@ double fn_density(const FnParameters& p, double f);
 // The unit-normalisation/unit-mean constraints of P(f~t) (docs/fits.md):
 //   N = (w sqrt(pi)/2) erfc(-b),   w = erfc(-b) / (b erfc(-b) + exp(-b^2)/sqrt(pi)).
 struct FtShape {
-  double w = kFitNaN;
-  double N = kFitNaN;
+  double w = core::kNaN;
+  double N = core::kNaN;
 };
 FtShape ft_constraints(double b);
 double ft_density(double b, double f);
@@ -80,15 +82,9 @@ double ft_density(double b, double f);
 inline constexpr double kFtBMin = -6.0;
 inline constexpr double kFtBMax = 10.0;
 
-struct FitHistogram {
-  std::vector<double> edges;    // bins + 1
-  std::vector<double> counts;   // per bin
-  std::vector<double> density;  // counts / (n_samples * width)
-  std::vector<double> sigma;    // sqrt(counts) / (n_samples * width): Poisson
-  std::size_t n_samples = 0;
-};
-// FitHistogram of samples on [0, upper] with `bins` equal bins (samples > upper are not counted).
-FitHistogram density_histogram(std::span<const double> samples, int bins, double upper);
+// The histogram of samples on [0, upper] with `bins` equal bins (samples > upper are overflow),
+// as make_histogram: what a fit is fitted to.
+Histogram density_histogram(std::span<const double> samples, int bins, double upper);
 
 // One weighted least-squares fit of P(f~n) (free delta or delta fixed).
 struct FnFit {
@@ -96,14 +92,14 @@ struct FnFit {
   FnParameters error;       // standard errors sqrt(diag C) * sqrt(max(1, chi2_red)); NaN if
                             // undetermined, fixed, or the parameter ended on a bound
   bool delta_fixed = false;
-  double chi2 = kFitNaN;
-  double chi2_red = kFitNaN;
+  double chi2 = core::kNaN;
+  double chi2_red = core::kNaN;
   long dof = -1;
-  double aic = kFitNaN;     // chi2 + 2 k (k free parameters)
-  double delta_chi2 = kFitNaN;  // special cases: chi2 - chi2(free fit); > 0: free fit better
-  double delta_aic = kFitNaN;   // special cases: aic - aic(free fit); > 0: free fit preferred
-  double norm_error = kFitNaN;  // |int_0^inf P - 1|   (tanh-sinh quadrature of the fitted P)
-  double mean_error = kFitNaN;  // |int_0^inf f P - 1|
+  double aic = core::kNaN;     // chi2 + 2 k (k free parameters)
+  double delta_chi2 = core::kNaN;  // special cases: chi2 - chi2(free fit); > 0: free fit better
+  double delta_aic = core::kNaN;   // special cases: aic - aic(free fit); > 0: free fit preferred
+  double norm_error = core::kNaN;  // |int_0^inf P - 1|   (tanh-sinh quadrature of the fitted P)
+  double mean_error = core::kNaN;  // |int_0^inf f P - 1|
   bool converged = false;
   std::string termination = "not_run";  // solver termination, or insufficient_data / invalid_samples
   int iterations = -1;      // of the chosen start
@@ -116,7 +112,7 @@ struct Bootstrap {
   int resamples = 0;        // asked for
   int converged = -1;       // resamples whose fit converged (the statistics use only those)
   FnParameters error;       // standard deviation over converged resamples (P(f~n))
-  double b_error = kFitNaN; // standard deviation of b (P(f~t))
+  double b_error = core::kNaN; // standard deviation of b (P(f~t))
   double seconds = -1.0;
 };
 
@@ -125,7 +121,7 @@ struct FnFitReport {
   FnFit exponential;        // delta = 1
   FnFit gaussian;           // delta = 2
   std::string preferred = "none";  // lowest AIC among the converged: "free", "exponential", "gaussian"
-  FitHistogram histogram;      // what was fitted
+  Histogram histogram;      // what was fitted
   int bins_used = -1;
   Bootstrap bootstrap;
   double fit_seconds = -1.0;  // the three fits incl. multi-start
@@ -135,17 +131,17 @@ FnFitReport fit_normal_forces(std::span<const double> fn_normalized, const FitOp
 
 struct FtFitReport {
   bool applicable = false;  // false: no tangential forces (frictionless, or all |ft| = 0)
-  double b = kFitNaN;
-  double w = kFitNaN;       // from the constraints at b
-  double N = kFitNaN;
-  double b_error = kFitNaN; // sqrt(C_bb) * sqrt(max(1, chi2_red))
-  double chi2 = kFitNaN;
-  double chi2_red = kFitNaN;
+  double b = core::kNaN;
+  double w = core::kNaN;       // from the constraints at b
+  double N = core::kNaN;
+  double b_error = core::kNaN; // sqrt(C_bb) * sqrt(max(1, chi2_red))
+  double chi2 = core::kNaN;
+  double chi2_red = core::kNaN;
   long dof = -1;
   bool converged = false;
   std::string termination = "not_run";
   int iterations = -1;
-  FitHistogram histogram;
+  Histogram histogram;
   int bins_used = -1;
   Bootstrap bootstrap;
   double fit_seconds = -1.0;

@@ -8,7 +8,7 @@
 // packing is free) and max fn_k would be unbounded. Each bound is an LP solved with Ipopt.
 //
 //   network::IndeterminacyOptions opt;  opt.contacts = 100;  opt.seed = 7;
-//   network::IndeterminacyReport r = network::analyze_indeterminacy(packing, opt);
+//   network::IndeterminacyReport r = network::analyze_indeterminacy(network::build_force_network(packing, {}), opt);
 //   // r.ranges[q].relative_min / relative_max, r.mean_relative_width_weak, r.observed_feasible
 #pragma once
 
@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "jamkit/core/packing.hpp"
+#include "jamkit/network/force_network.hpp"
 #include "jamkit/solvers/linear_program.hpp"
 #include "jamkit/solvers/optimize.hpp"
 
@@ -50,8 +51,6 @@ RangeSolver parse_range_solver(const std::string& name);  // throws core::InputE
 struct IndeterminacyOptions {
   std::int64_t contacts = 100;  // contacts sampled (-1: all); each costs two LPs
   std::uint64_t seed = 1;       // sample of contacts (splitmix64, reproducible everywhere)
-  double friction = core::kNaN; // mu override; NaN: the packing's own (must be known)
-  int rattler_min_contacts = -1;  // -1: SPEC.md default for mu
   // Relative distance ||f - f*|| / ||f|| below which the observed state counts as feasible
   // (f* its nearest admissible state); a relaxed state at tol 1e-8 sits near 1e-9..1e-8.
   double feasibility_tol = 1e-6;
@@ -105,6 +104,7 @@ struct IndeterminacyReport {
   std::int64_t n_equalities = -1;          // independent equality rows handed to Ipopt
   std::int64_t n_dropped_equalities = -1;  // dependent rows left out (>= 2: the translations)
   double friction = core::kNaN, mean_fn = core::kNaN;
+  std::string friction_source;             // ForceNetwork::friction_source
   std::string rattler_rule;
   // Observed stress sigma_ab = (1/V) sum_c f_c,a d_c,b (f_c the force on j, d_c = x_j - x_i).
   double stress_xx = core::kNaN, stress_yy = core::kNaN, stress_xy = core::kNaN, stress_yx = core::kNaN;
@@ -150,8 +150,13 @@ struct IndeterminacyReport {
   std::int64_t total_iterations = -1;
 };
 
-// progress(done, total) is called after each sampled contact.
+// progress(done, total) is called after each sampled contact. The network (mu, which must be
+// known, and its rattlers) is the ForceNetwork's.
+IndeterminacyReport analyze_indeterminacy(const ForceNetwork& net, const IndeterminacyOptions& opt,
+                                          const std::function<void(std::size_t, std::size_t)>& progress = {});
+// The same on the network of `p` under `network` (build_force_network).
 IndeterminacyReport analyze_indeterminacy(const core::Packing& p, const IndeterminacyOptions& opt,
+                                          const NetworkOptions& network = {},
                                           const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 }  // namespace jamkit::network

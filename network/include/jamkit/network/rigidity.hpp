@@ -1,13 +1,13 @@
 // jamkit::network rigidity — the equilibrium matrix of a packing, its rank, the degree of force
-// indeterminacy and the floppy modes (definitions: docs/rigidity.md, SPEC.md "Rigidity").
+// indeterminacy and the floppy modes (definitions: docs/rigidity.md).
 //
 // Rows: 3 per non-rattler disk (net Fx, Fy and torque / radius); columns: 2 per force-bearing
 // contact between non-rattlers (fn, ft), so that A f = 0 is force and torque balance. Variants:
 // frictionless (fn columns only, 2 rows per disk) and mobilized (a contact with eta > threshold
 // is one column, ft = s mu fn with s the sign of its observed ft).
 //
-//   network::RigidityOptions opt;                     // mu from the packing, SPQR rank
-//   network::RigidityReport r = network::analyze_rigidity(packing, opt);
+//   const network::ForceNetwork net = network::build_force_network(packing, {});  // mu: p.friction
+//   network::RigidityReport r = network::analyze_rigidity(net, {});        // SPQR rank
 //   // r.frictional.rank, r.frictional.indeterminacy, r.frictional.floppy_modes, r.delta_z
 #pragma once
 
@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "jamkit/core/packing.hpp"
+#include "jamkit/network/force_network.hpp"
 #include "jamkit/network/rattlers.hpp"
 #include "jamkit/solvers/rank.hpp"
 #include "jamkit/solvers/sparse_matrix.hpp"
@@ -42,10 +43,11 @@ EquilibriumMatrix build_equilibrium_matrix(const core::Packing& p, const Rattler
                                            EquilibriumVariant variant, double mu = core::kNaN,
                                            double mobilized_threshold = 0.99);
 
+// The same over a network: its rattlers, mu and mobilized contacts.
+EquilibriumMatrix build_equilibrium_matrix(const ForceNetwork& net, EquilibriumVariant variant);
+
+// The network (mu, rattler rule, mobilization threshold) is the ForceNetwork's (NetworkOptions).
 struct RigidityOptions {
-  double friction = core::kNaN;        // mu override; NaN: the packing's own (p.friction)
-  double mobilized_threshold = 0.99;   // eta above which a contact is fully mobilized (SPEC.md)
-  int rattler_min_contacts = -1;       // -1: SPEC.md default for mu (2 frictional, 3 frictionless)
   solvers::RankOptions rank;           // backend and rank tolerance (negative: backend default)
   void validate() const;               // throws core::InputError naming the field
 };
@@ -74,6 +76,7 @@ struct RigidityReport {
   std::int64_t n_contacts = -1;        // force-bearing contacts between non-rattlers
   std::int64_t n_mobilized = -1;       // of those, eta > mobilized_threshold (-1: mu unknown)
   double friction = core::kNaN;
+  std::string friction_source;         // ForceNetwork::friction_source
   double z = core::kNaN, z_iso = core::kNaN, delta_z = core::kNaN;
   std::string rattler_rule, rank_backend;
   double mobilized_threshold = core::kNaN;
@@ -81,6 +84,8 @@ struct RigidityReport {
   double total_s = core::kNaN;
 };
 
-RigidityReport analyze_rigidity(const core::Packing& p, const RigidityOptions& opt);
+RigidityReport analyze_rigidity(const ForceNetwork& net, const RigidityOptions& opt);
+// The same on the network of `p` under `network` (build_force_network).
+RigidityReport analyze_rigidity(const core::Packing& p, const RigidityOptions& opt, const NetworkOptions& network = {});
 
 }  // namespace jamkit::network

@@ -28,6 +28,8 @@
 // data, e.g. two parameters that only enter as a product).
 #pragma once
 
+#include "jamkit/core/termination.hpp"
+
 #include <cstddef>
 #include <functional>
 #include <limits>
@@ -72,18 +74,11 @@ struct LeastSquaresOptions {
   void validate() const;  // throws core::InputError naming the field and its value (bad input: exit 2)
 };
 
-enum class Termination {
-  not_run,            // report never filled
-  small_step,         // converged: relative step below xtol
-  small_gradient,     // converged: gradient below gtol
-  max_iterations,     // not converged: iteration limit reached
-  no_progress,        // not converged: trust region could not decrease chi2 (flat or noisy)
-  evaluation_failed,  // a residual/Jacobian callback returned false or a non-finite value
-  invalid_problem,    // sizes inconsistent, fewer residuals than parameters, bad weights/start
-  backend_error,      // any other backend status (message says which)
-};
-
-std::string to_string(Termination t);
+// How the fit ended: the project's one termination enum (core/termination.hpp), here
+// not_run, small_step, small_gradient (converged), max_iterations, no_progress,
+// evaluation_failed, invalid_problem, backend_error; to_string gives the JSON names.
+using Termination = core::Termination;
+using core::to_string;
 
 struct LeastSquaresReport {
   std::vector<double> parameters;       // physical p at the end (the best point reached)

@@ -23,6 +23,9 @@
 //   if (r.status == solvers::OptimizeStatus::optimal) use(r.x);
 #pragma once
 
+#include <functional>
+#include <limits>
+
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -92,5 +95,19 @@ class LpSolver {
 // is chosen by Debian's alternatives, not at link time). Returns the previous count, or -1 (and
 // does nothing) for a BLAS without threads of its own.
 int set_blas_threads(int n);
+
+// Many LPs over the same (E, b), only c changing (e.g. one range per contact): task(q, solver)
+// for q in [0, n), in parallel over OpenMP threads, each with its own LpSolver (one analysis of
+// E D E^T per thread). `threads` 0: OpenMP's default; at most n are used. Inside, BLAS runs on
+// one thread and nested OpenMP regions (CHOLMOD's) are inactive, so a task's result does not
+// depend on the thread count. after_each (optional) runs after each task, one at a time. The
+// first exception of a task or of a solver's set-up is rethrown after the loop.
+struct ParallelLpReport {
+  int threads = 1;                    // threads used
+  double analyse_s = std::numeric_limits<double>::quiet_NaN();  // slowest symbolic analysis
+};
+ParallelLpReport for_each_lp(const SparseMatrix& e, const std::vector<double>& b, const LpOptions& opt,
+                             std::size_t n, int threads, const std::function<void(std::size_t, LpSolver&)>& task,
+                             const std::function<void()>& after_each = {});
 
 }  // namespace jamkit::solvers

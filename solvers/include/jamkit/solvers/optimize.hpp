@@ -14,6 +14,8 @@
 //   if (r.status == solvers::OptimizeStatus::optimal) use(r.x);
 #pragma once
 
+#include "jamkit/core/termination.hpp"
+
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -66,19 +68,13 @@ struct OptimizeOptions {
   void validate() const;  // throws core::InputError naming the field
 };
 
-enum class OptimizeStatus {
-  optimal,           // converged to tol
-  acceptable,        // converged to Ipopt's acceptable level only
-  infeasible,        // the constraints admit no point (locally infeasible)
-  unbounded,         // iterates diverge (objective unbounded below)
-  max_iterations,
-  max_time,
-  too_few_degrees_of_freedom,  // more equality constraints than variables
-  invalid_problem,   // sizes inconsistent, NaN in the data, bounds crossed
-  failed,            // any other Ipopt failure (step computation, restoration, ...)
-  not_run,
-};
-const char* to_string(OptimizeStatus s);
+// How an optimization ended: the project's one termination enum (core/termination.hpp), here
+// optimal, acceptable (converged to Ipopt's acceptable level only), infeasible, unbounded,
+// max_iterations, max_time, too_few_degrees_of_freedom (more equalities than variables),
+// invalid_problem (sizes inconsistent, NaN in the data, bounds crossed), failed (any other
+// Ipopt failure), not_run; to_string gives the JSON names.
+using OptimizeStatus = core::Termination;
+using core::to_string;
 
 struct OptimizeReport {
   OptimizeStatus status = OptimizeStatus::not_run;
