@@ -54,5 +54,5 @@ target_compile_definitions(jamkit_report_tests PRIVATE JAMKIT_BUILD_DIR="${CMAKE
 
 jamkit_add_tests(jamkit_engine_tests
   SOURCES engine/test_contact_laws.cpp engine/test_properties.cpp engine/test_protocol.cpp
-    engine/test_generate_cli.cpp engine/test_modes.cpp engine/test_hard_cases.cpp
+    engine/test_generate_cli.cpp engine/test_modes.cpp engine/test_hard_cases.cpp engine/test_law_properties.cpp
   LIBS jamkit::engine OpenMP::OpenMP_CXX)
