@@ -61,7 +61,7 @@ GenerateStart GenerateStart::resume(const core::StoredState& last) {
 std::int64_t expected_states(const core::Scene& scene) {
   const auto& pr = scene.protocol;
   const double decades = std::log10(pr.target_mean_overlap / pr.first_mean_overlap);
-  // SPEC.md (Protocol 4): states are stored until <xi_n> exceeds the target, so the last grid
+  // docs/engine.md (Protocol 3): states are stored until <xi_n> exceeds the target, so the last grid
   // value is the first at or beyond it (ceil), not the last below it.
   return static_cast<std::int64_t>(std::ceil(decades * pr.states_per_decade - 1e-9)) + 1;
 }

@@ -241,7 +241,7 @@ Simulation::Simulation(const core::Packing& p, const core::ContactParams& contac
   for (std::size_t k = 0; k < n; ++k) {
     x0_[k] = core::Box::wrap(p.x[k], box_.lx);
     y0_[k] = core::Box::wrap(p.y[k], box_.ly);
-    const double m = p.mass(k);  // m = r^2, I = m r^2 / 2 (SPEC.md, Units)
+    const double m = p.mass(k);  // m = r^2, I = m r^2 / 2 (docs/run-file.md, Units)
     inv_mass[k] = 1.0 / m;
     inv_inertia[k] = 2.0 / (m * radius[k] * radius[k]);
     label[k] = static_cast<std::int32_t>(k);

@@ -1,12 +1,12 @@
 // jamkit::engine contact laws — small value types composed by role (normal x tangential x
 // damping) and evaluated in one templated force loop (engine/src/simulation.cpp): no virtual
-// call per contact, no header per combination. Physics in docs/engine.md and SPEC.md.
+// call per contact, no header per combination. Physics in docs/engine.md.
 //
 //   using Law = ContactLaw<LinearNormal, CoulombSpring, ViscousDamping>;
 //   Law law{{kn}, {kt, mu}, {gamma_n, gamma_t}};
 //   // the loop asks Law::needs_history, Law::damped at compile time
 //
-// Conventions (SPEC.md, Data): for a pair (i, j), d = x_j - x_i (minimum image), n = d/|d|,
+// Conventions (docs/run-file.md): for a pair (i, j), d = x_j - x_i (minimum image), n = d/|d|,
 // t = z x n = (-n_y, n_x), overlap xi = r_i + r_j - |d|. The normal separation rate is
 // v_n = (v_j - v_i).n (positive when the disks move apart), so d(xi)/dt = -v_n. The tangential
 // slip rate of i's contact point relative to j's, along t, is

@@ -1,5 +1,5 @@
 // jamkit::engine random placement — random sequential addition of non-overlapping disks at a
-// dilute packing fraction (SPEC.md, Protocol 1), with a cell grid, deterministic from the seed.
+// dilute packing fraction (docs/engine.md, Protocol 1), with a cell grid, deterministic from the seed.
 //
 //   core::Packing p = engine::random_placement(scene);   // box from phi0 and the aspect ratio
 //

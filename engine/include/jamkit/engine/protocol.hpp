@@ -1,4 +1,4 @@
-// jamkit::engine protocol — what `jamkit generate` does (SPEC.md, Protocol): start from random
+// jamkit::engine protocol — what `jamkit generate` does (docs/engine.md, Protocol): start from random
 // placement (or a given configuration), compress quasi-statically by affine rescaling of
 // positions and box (radii fixed), relax after every step, and store each relaxed jammed state
 // whose <xi_n> lands on the grid first_mean_overlap * 10^(k / states_per_decade), until

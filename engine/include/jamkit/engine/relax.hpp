@@ -1,4 +1,4 @@
-// jamkit::engine relaxation — brings a Simulation to static equilibrium (SPEC.md, Protocol 3):
+// jamkit::engine relaxation — brings a Simulation to static equilibrium (docs/engine.md, Relaxation):
 //   max_i |F_i| <= tol <fn>  and  max_i |tau_i| / r_i <= tol <fn>,
 // <fn> the mean normal force over contacts. A packing whose overlaps all fall below
 // `unjammed_overlap` (or that has no contacts) is unjammed: relaxed, with no forces to balance.
