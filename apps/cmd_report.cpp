@@ -73,7 +73,7 @@ void run_analysis_for_report(const core::RunReader& run, const AnalysisFiles& fi
   const network::RigidityOptions ro;
   network::AnalysisOptions opt;
   opt.fit.variance = fit_weights;
-  const RunAnalysis res = analyze_run(run, states, opt, core::kNaN, true, g.verbosity(), {},
+  const RunAnalysis res = analyze_run(run, states, network::NetworkOptions{}, opt, core::kNaN, true, g.verbosity(), {},
                                       rigidity ? &ro : nullptr);
   write_text_file(files.json, run_json(run.path(), res.states).dump(2) + "\n", "-o");
   write_text_file(files.csv, csv_table(res.states), "-o");

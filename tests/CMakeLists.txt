@@ -22,13 +22,14 @@ function(jamkit_add_tests name)
 endfunction()
 
 jamkit_add_tests(jamkit_core_tests
-  SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp
+  SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp core/test_shared.cpp
     core/test_input_validation.cpp
     core/test_study.cpp
   LIBS jamkit::core)
 
 jamkit_add_tests(jamkit_network_tests
   SOURCES network/test_rattlers.cpp
+    network/test_force_network.cpp
     network/test_analysis.cpp
     network/test_lammps.cpp
     network/test_analyze_cli.cpp
@@ -56,7 +57,7 @@ target_compile_definitions(jamkit_report_tests PRIVATE JAMKIT_BUILD_DIR="${CMAKE
 jamkit_add_tests(jamkit_engine_tests
   SOURCES engine/test_contact_laws.cpp engine/test_properties.cpp engine/test_protocol.cpp
     engine/test_generate_cli.cpp engine/test_modes.cpp engine/test_hard_cases.cpp engine/test_engine_safety.cpp
-    engine/test_file_safety_cli.cpp
+    engine/test_file_safety_cli.cpp engine/test_law_properties.cpp
   LIBS jamkit::engine OpenMP::OpenMP_CXX)
 
 jamkit_add_tests(jamkit_apps_tests
