@@ -12,6 +12,7 @@ endif()
 
 option(JAMKIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(JAMKIT_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(JAMKIT_FUZZ "Build the libFuzzer harnesses (clang only; scripts/fuzz.sh)" OFF)
 option(JAMKIT_NATIVE "Tune for the build machine (-march=native): the suite builds and runs on one machine" ON)
 
 include(cmake/Dependencies.cmake)

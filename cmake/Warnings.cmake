@@ -9,6 +9,12 @@ target_compile_options(jamkit_warnings INTERFACE -ffp-contract=off -fno-math-err
 if(JAMKIT_NATIVE)
   target_compile_options(jamkit_warnings INTERFACE -march=native)
 endif()
+if(JAMKIT_FUZZ)
+  # Every jamkit target gets the coverage instrumentation; the harnesses link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(JAMKIT_SANITIZE)
   target_compile_options(jamkit_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)

@@ -13,7 +13,15 @@ packages=(
 # libopenblas0-openmp: an optimized BLAS under CHOLMOD/SPQR/MUMPS (Debian alternatives pick it
 # over the reference BLAS); its OpenMP build runs serially inside our own parallel regions.
 # Optional peers for benchmarks (not needed to build or test): lammps.
-if [[ "${1:-}" == "--with-bench" ]]; then packages+=(lammps hyperfine); fi
+# Optional for fuzzing (scripts/fuzz.sh; not needed to build or test — the test suite replays the
+# fuzz corpora with the normal compiler): clang-14 and libFuzzer.
+for flag in "$@"; do
+  case "$flag" in
+    --with-bench) packages+=(lammps hyperfine) ;;
+    --with-fuzz) packages+=(clang-14 libfuzzer-14-dev libomp-14-dev) ;;
+    *) echo "install-deps: unknown flag $flag (--with-bench, --with-fuzz)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do

@@ -21,6 +21,8 @@ function(jamkit_add_tests name)
     PROPERTIES TIMEOUT 600)
 endfunction()
 
+add_subdirectory(fuzz)
+
 jamkit_add_tests(jamkit_core_tests
   SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp
     core/test_input_validation.cpp
