@@ -115,6 +115,11 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
                    w.phi, w.fn, w.res, w.tres, w.nc, w.steps, w.wall, w.term);
       fmt::print("relaxations {} (rejected steps {}), base dt {:.4g}, relax {:.2f} s, write {:.2f} s\n",
                  r.relaxations, r.rejected_steps, r.dt, r.relax_s, r.write_s);
+      const double whole = r.search_s + r.above_s;
+      fmt::print("below jamming (to the first stored state): {} relaxations, {} MD steps, {:.1f} s ({:.0f}% of the run); "
+                 "above: {} relaxations, {} MD steps, {:.1f} s\n",
+                 r.search_relaxations, r.search_md_steps, r.search_s, whole > 0.0 ? 100.0 * r.search_s / whole : 0.0,
+                 r.above_relaxations, r.above_md_steps, r.above_s);
     }
     if (r.termination == "interrupted") {
       const int sig = g_signal != 0 ? static_cast<int>(g_signal) : SIGINT;

@@ -29,6 +29,10 @@ constexpr const char* kGridIndex = "grid_index";          // k of this state on 
 constexpr const char* kSlope = "slope_dxi_dphi";          // current estimate of d<xi_n>/dphi
 constexpr const char* kCoarseStep = "coarse_phi_step";    // step in phi while unjammed
 constexpr const char* kRelaxations = "relaxations";       // relaxations of the run so far
+// The search for the first stored state ("below jamming"): its cost, stored with every state.
+constexpr const char* kSearchRelaxations = "search_relaxations";
+constexpr const char* kSearchSteps = "search_md_steps";
+constexpr const char* kSearchWall = "search_wall_s";
 
 }  // namespace
 
@@ -106,9 +110,19 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
   bool jammed = false;
   double xi_c = 0.0;
   double phi_c = current.packing_fraction();
+  // The search below jamming: up to and including the first stored state.
+  std::int64_t search_relaxations = 0, search_steps = 0;
+  double search_wall = 0.0;
+  bool searching = writer.n_states() == 0;
 
   auto interrupted = [&] { return options.stop && options.stop->load(); };
-
+  auto count = [&](const RelaxReport& r) {
+    ++relaxations_total;
+    ++rep.relaxations;
+    rep.md_steps += r.steps;
+    total_steps += r.steps;
+    rep.relax_s += r.wall_s;
+  };
   if (start.resumed) {
     const core::StateInfo& in = *start.resumed;
     auto get = [&](const char* key) {
@@ -125,22 +139,32 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     wall_before = in.total_wall_s;
     jammed = true;
     xi_c = in.mean_overlap;
+    searching = false;
+    // Runs written before the search's cost was recorded: unknown (NaN / -1).
+    auto opt = [&](const char* key) {
+      auto it = in.extra.find(key);
+      return it == in.extra.end() ? core::kNaN : it->second;
+    };
+    search_wall = opt(kSearchWall);
+    search_steps = std::isfinite(opt(kSearchSteps)) ? static_cast<std::int64_t>(opt(kSearchSteps)) : -1;
+    search_relaxations = std::isfinite(opt(kSearchRelaxations)) ? static_cast<std::int64_t>(opt(kSearchRelaxations)) : -1;
     if (k_next > last_k || in.mean_overlap > pr.target_mean_overlap) {
       rep.termination = "target_reached";
       rep.states_total = static_cast<std::int64_t>(writer.n_states());
       rep.final_mean_overlap = in.mean_overlap;
       rep.wall_s = seconds_since(t0);
       rep.write_s = 0.0;
+      rep.search_relaxations = search_relaxations, rep.search_md_steps = search_steps, rep.search_s = search_wall;
+      rep.above_relaxations = search_relaxations >= 0 ? relaxations_total - search_relaxations : -1;
+      rep.above_md_steps = search_steps >= 0 ? total_steps - search_steps : -1;
+      rep.above_s = wall_before - search_wall;
       return rep;
     }
   } else {
     // Relax the start (a no-op for random placement) and classify it.
     RelaxReport r = relax(current, ro);
-    ++relaxations_total;
-    ++rep.relaxations;
-    rep.md_steps += r.steps;
-    total_steps += r.steps;
-    rep.relax_s += r.wall_s;
+    count(r);
+    ++search_relaxations, search_steps += r.steps;
     if (r.termination == "interrupted") {
       rep.termination = "interrupted";
     } else if (r.termination != "unjammed") {
@@ -161,6 +185,9 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
       break;
     }
     const double target = grid(k_next);
+    const bool first_state = writer.n_states() == 0;
+    const double cap = first_state ? pr.first_state_max_overlap : 0.0;
+    const double upper = std::max(target * window, cap);  // the highest <xi_n> stored
     double dphi = coarse;
     if (jammed) {
       const double c = slope > 0.0 ? slope : 0.5;  // <xi_n> ~ 0.5 (phi - phi_J) for disks near r = 1
@@ -175,16 +202,11 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     // only to be thrown away. A tiny step is always relaxed fully: it is stored in any case.
     // The first state may be accepted anywhere up to first_state_max_overlap (if set): such a
     // trial must be relaxed fully.
-    const bool first_state = writer.n_states() == 0;
-    const double cap = first_state ? pr.first_state_max_overlap : 0.0;
     RelaxOptions rt = ro;
-    if (!tiny_step) rt.overshoot_overlap = std::max(1.5 * target * window, 1.5 * cap);
+    if (!tiny_step) rt.overshoot_overlap = 1.5 * upper;
     RelaxReport r = relax(trial, rt);
-    ++rep.relaxations;
-    ++relaxations_total;
-    rep.md_steps += r.steps;
-    total_steps += r.steps;
-    rep.relax_s += r.wall_s;
+    count(r);
+    if (searching) ++search_relaxations, search_steps += r.steps;
     if (r.termination == "interrupted") {
       rep.termination = "interrupted";
       break;
@@ -227,6 +249,10 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     if (xi >= target / window || tiny_step || accept_first) {
       log("stored");
       core::Packing p = trial.to_packing();
+      if (searching) {
+        searching = false;
+        search_wall = wall_before + seconds_since(t0);
+      }
       core::StateInfo info;
       info.mean_overlap = xi;
       info.packing_fraction = trial.packing_fraction();
@@ -243,6 +269,9 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
       info.extra[kSlope] = slope;
       info.extra[kCoarseStep] = coarse;
       info.extra[kRelaxations] = static_cast<double>(relaxations_total);
+      info.extra[kSearchRelaxations] = static_cast<double>(search_relaxations);
+      info.extra[kSearchSteps] = static_cast<double>(search_steps);
+      info.extra[kSearchWall] = search_wall;
       info.extra["rebuilds"] = static_cast<double>(r.rebuilds);
       info.extra["dt"] = ro.dt;
       writer.append_state(p, info);
@@ -274,6 +303,16 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
   rep.states_total = static_cast<std::int64_t>(writer.n_states());
   rep.wall_s = seconds_since(t0);
   rep.write_s = writer.write_seconds() - write_s0;
+  const double wall_total = wall_before + rep.wall_s;
+  if (searching) {  // no state stored yet: everything so far was the search
+    search_wall = wall_total;
+  }
+  rep.search_relaxations = search_relaxations;
+  rep.search_md_steps = search_steps;
+  rep.search_s = search_wall;
+  rep.above_relaxations = search_relaxations >= 0 ? relaxations_total - search_relaxations : -1;
+  rep.above_md_steps = search_steps >= 0 ? total_steps - search_steps : -1;
+  rep.above_s = wall_total - search_wall;
   return rep;
 }
 

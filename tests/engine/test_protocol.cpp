@@ -102,7 +102,7 @@ TEST_CASE("a resumed run equals an uninterrupted one", "[engine][protocol]") {
   test::TempDir dir;
   const core::Scene s = core::parse_scene(tiny_scene(0.5, "linear", 1e-5), "tiny.toml");
   const std::string full = dir.file("full.h5"), part = dir.file("part.h5");
-  run(s, full);
+  const engine::GenerateReport rf = run(s, full);
   // Interrupt after the second stored state, then resume from the file alone.
   std::atomic<bool> stop{false};
   engine::GenerateOptions o;
@@ -120,6 +120,11 @@ TEST_CASE("a resumed run equals an uninterrupted one", "[engine][protocol]") {
     const engine::GenerateReport r2 =
         engine::generate(again, w, engine::GenerateStart::resume(reader.read_state(reader.n_states() - 1)), {});
     CHECK(r2.termination == "target_reached");
+    // The cost below / above jamming is the whole run's, carried over from the file.
+    CHECK(r2.search_md_steps == rf.search_md_steps);
+    CHECK(r2.search_relaxations == rf.search_relaxations);
+    CHECK(r2.above_md_steps == rf.above_md_steps);
+    CHECK(r2.above_relaxations == rf.above_relaxations);
   }
   core::RunReader a(full), b(part);
   REQUIRE(a.n_states() == b.n_states());
@@ -137,7 +142,19 @@ TEST_CASE("a resumed run equals an uninterrupted one", "[engine][protocol]") {
     CHECK(x.info.steps == y.info.steps);
     CHECK(x.info.total_steps == y.info.total_steps);
     CHECK(x.info.mean_overlap == y.info.mean_overlap);
+    CHECK(x.info.extra.at("search_md_steps") == y.info.extra.at("search_md_steps"));
+    CHECK(x.info.extra.at("search_relaxations") == y.info.extra.at("search_relaxations"));
   }
+  // Below jamming = up to and including the first stored state; above = the rest.
+  const core::StoredState first = a.read_state(0), last = a.read_state(a.n_states() - 1);
+  CHECK(rf.search_md_steps == first.info.total_steps);
+  CHECK(rf.search_relaxations == static_cast<std::int64_t>(first.info.extra.at("relaxations")));
+  CHECK(rf.search_md_steps + rf.above_md_steps == last.info.total_steps);
+  CHECK(rf.search_md_steps + rf.above_md_steps == rf.md_steps);
+  CHECK(rf.search_relaxations + rf.above_relaxations == rf.relaxations);
+  CHECK(rf.above_md_steps > 0);
+  CHECK(first.info.extra.at("search_wall_s") <= first.info.total_wall_s);
+  CHECK(rf.search_s + rf.above_s == Approx(rf.wall_s).epsilon(1e-6));
 }
 
 TEST_CASE("near-jamming states: relative criteria at mean overlap 1e-6", "[engine][protocol]") {

@@ -61,6 +61,13 @@ struct GenerateReport {
   double wall_s = core::kNaN;
   double relax_s = core::kNaN;      // of which relaxation
   double write_s = core::kNaN;      // of which writing the run file
+  // Below jamming: the search up to and including the first stored state; above: the rest.
+  // Of the whole run (a resumed run adds its earlier invocations; -1 / NaN when the run file
+  // predates these attributes). Seconds are wall time.
+  std::int64_t search_relaxations = -1, search_md_steps = -1;
+  double search_s = core::kNaN;
+  std::int64_t above_relaxations = -1, above_md_steps = -1;
+  double above_s = core::kNaN;
 };
 
 GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, GenerateStart start,
