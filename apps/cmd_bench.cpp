@@ -22,6 +22,7 @@
 #include "jamkit/core/scene.hpp"
 #include "jamkit/engine/protocol.hpp"
 #include "jamkit/engine/relax.hpp"
+#include "jamkit/engine/threads.hpp"
 
 namespace jamkit::apps {
 
@@ -95,15 +96,24 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
     if (o->tile > 1) p = tile_packing(p, o->tile);
     core::ContactParams c = params.contact;
     if (o->frictionless) c.friction = 0.0;
-    if (o->threads > 0) omp_set_num_threads(o->threads);
+    const int max_threads = engine::set_max_threads(o->threads);
     engine::Simulation sim(p, c);
     p = core::Packing{};  // only the simulation's memory from here on
     const double dt = engine::automatic_dt(params, sim.min_mass(), sim.max_radius());
     engine::run_md(sim, dt, o->warmup);
     // CPU time next to wall time: on a shared machine the wall time includes waiting for a core.
+    const std::vector<std::int64_t> team0 = engine::team_steps();
     const std::clock_t c0 = std::clock();
     const engine::MdReport r = engine::run_md(sim, dt, o->steps);
     const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    // Timed MD steps by team size (index 0 unused): the engine runs with fewer threads while
+    // that is faster (docs/engine.md, Determinism and threads).
+    std::string team_list;
+    {
+      const std::vector<std::int64_t> t1 = engine::team_steps();
+      for (std::size_t t = 1; t < t1.size(); ++t)
+        team_list += fmt::format("{}{}", t > 1 ? ", " : "", t1[t] - (t < team0.size() ? team0[t] : 0));
+    }
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     const double max_rss = 1024.0 * static_cast<double>(ru.ru_maxrss);  // Linux: kilobytes
@@ -115,12 +125,12 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
         "\"pairs_per_particle\": {:.4f}, \"threads\": {}, \"n_particles\": {}, \"steps\": {}, \"rebuilds\": {}, "
         "\"wall_s\": {:.4f}, \"cpu_s\": {:.4f}, \"ns_per_particle_step_cpu\": {:.3f}, \"law\": \"{}\", \"friction\": {}, \"dt\": {}, \"kn\": {}, \"kt_over_kn\": {}, "
         "\"damping_normal\": {}, \"damping_tangential\": {}, \"engine_bytes_per_particle\": {:.1f}, "
-        "\"max_rss_bytes_per_particle\": {:.1f}, \"tile\": {}}}\n",
+        "\"max_rss_bytes_per_particle\": {:.1f}, \"tile\": {}, \"timed_steps_by_team\": [{}]}}\n",
         1e9 * r.wall_s / (n * static_cast<double>(r.steps)), nc / n, 2.0 * nc / n,
-        static_cast<double>(sim.n_pairs()) / n, omp_get_max_threads(), sim.size(), r.steps, r.rebuilds, r.wall_s,
-        cpu_s, 1e9 * cpu_s / (n * static_cast<double>(r.steps) * omp_get_max_threads()),
+        static_cast<double>(sim.n_pairs()) / n, max_threads, sim.size(), r.steps, r.rebuilds, r.wall_s,
+        cpu_s, 1e9 * cpu_s / (n * static_cast<double>(r.steps) * max_threads),
         core::to_string(c.law), c.friction, dt, c.kn, c.kt_over_kn, c.damping_normal, c.damping_tangential,
-        static_cast<double>(sim.memory_bytes()) / n, max_rss / n, o->tile);
+        static_cast<double>(sim.memory_bytes()) / n, max_rss / n, o->tile, team_list);
     return 0;
   };
 }

@@ -15,6 +15,7 @@
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/core/scene.hpp"
 #include "jamkit/engine/protocol.hpp"
+#include "jamkit/engine/threads.hpp"
 
 namespace jamkit::apps {
 
@@ -41,7 +42,7 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("-o,--output", o->output, "Run file to write (HDF5)");
   cmd->add_option("--resume", o->resume, "Continue an interrupted run from its last stored state")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--threads", o->threads, "OpenMP threads (0 = OMP_NUM_THREADS or all cores)")
+  cmd->add_option("--threads", o->threads, "Most threads to use (0 = OMP_NUM_THREADS or all CPUs available); fewer while that is faster")
       ->check(CLI::NonNegativeNumber);
   return [o, &g] {
     const bool resume = !o->resume.empty();
@@ -51,7 +52,7 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     if (!resume && o->output.empty()) throw core::InputError("", 0, "--output", "", "required with a scene file");
     if (resume && !o->output.empty())
       throw core::InputError("", 0, "--output", o->output, "not allowed with --resume (the run file is appended to)");
-    if (o->threads > 0) omp_set_num_threads(o->threads);
+    const int max_threads = engine::set_max_threads(o->threads);
 
     core::Scene scene;
     engine::GenerateStart start;
@@ -130,6 +131,8 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     fmt::print("generate: {} states ({} new) to <xi_n> = {:.3e}, {} MD steps, {:.1f} s, max residual {:.2e} (tol {:.0e}) -> {}\n",
                  r.states_total, r.states_stored, r.final_mean_overlap, r.md_steps, r.wall_s, r.max_residual,
                  scene.protocol.tol, path);
+    fmt::print("threads: up to {} ({} CPUs available); {}\n", max_threads, engine::available_cpus(),
+               engine::describe_team_steps());
     if (r.max_steps_states > 0) {
       fmt::print(stderr, "jamkit generate: {} stored states hit protocol.max_relax_steps = {} before reaching tol\n",
                  r.max_steps_states, scene.protocol.max_relax_steps);

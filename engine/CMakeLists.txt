@@ -5,6 +5,7 @@ add_library(jamkit_engine
   src/protocol.cpp
   src/relax.cpp
   src/simulation.cpp
+  src/threads.cpp
 )
 add_library(jamkit::engine ALIAS jamkit_engine)
 target_include_directories(jamkit_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "jamkit/core/error.hpp"
+#include "jamkit/engine/threads.hpp"
 
 namespace jamkit::engine {
 
@@ -177,6 +178,7 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
 
   sim.compute_forces(0.0);
   Sums q = residual_sums(sim);
+  TeamGovernor gov(sim.size(), sim.n_pairs());
   std::int64_t step = 0;
   auto finish = [&](const char* why) {
     const ContactSums& c = sim.sums();
@@ -213,9 +215,11 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
     if (step >= o.max_steps) return finish("max_steps");
     if (o.stop && (step & 255) == 0 && o.stop->load(std::memory_order_relaxed)) return finish("interrupted");
 
-    sim.rebuild_if_moved(pre_step<Rot>(sim, dt, reset, dt_prev, a, b, drag));
+    gov.begin_step();
+    const bool rebuilt = sim.rebuild_if_moved(pre_step<Rot>(sim, dt, reset, dt_prev, a, b, drag));
     sim.pair_pass(dt);
     q = post_step<Rot>(sim, dt, drag, blocks);
+    gov.end_step(rebuilt);
     max_dt = std::max(max_dt, dt);
     ++step;
     if (!fire) continue;
@@ -327,10 +331,13 @@ MdReport md_impl(Simulation& sim, double dt, std::int64_t n_steps) {
   sim.compute_forces(0.0);
   if (n_steps > 0) {
     double moved = pre_step<Rot>(sim, dt, false, dt, 1.0, 0.0, 0.0);
+    TeamGovernor gov(sim.size(), sim.n_pairs());
     for (std::int64_t k = 0; k < n_steps; ++k) {
-      sim.rebuild_if_moved(moved);
+      gov.begin_step();
+      const bool rebuilt = sim.rebuild_if_moved(moved);
       sim.pair_pass(dt);
       if (k + 1 < n_steps) moved = md_pass<Rot>(sim, dt);
+      gov.end_step(rebuilt);
     }
     post_step<Rot>(sim, dt, 0.0, blocks);
   }

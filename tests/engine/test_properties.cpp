@@ -8,6 +8,7 @@
 #include <omp.h>
 
 #include "engine_test_util.hpp"
+#include "jamkit/engine/threads.hpp"
 
 using namespace jamkit;
 
@@ -200,4 +201,30 @@ TEST_CASE("tangential histories survive neighbour rebuilds and reordering", "[en
   double tq = 0.0;
   for (double t : after.tq) tq += std::abs(t);
   CHECK(tq > 0.0);
+}
+
+TEST_CASE("the team governor: every step counted, the same bits as one thread", "[engine][property]") {
+  // 5000 disks: above the threshold where the particle and pair loops run in parallel, so the
+  // governor times the steps and may switch between 1 and 2 threads at any step.
+  core::Packing p = test::overlapping_packing(5000, 0.86, 21);
+  test::random_velocities(p, 0.02, 22);
+  const core::ContactParams c = test::contact(core::ContactLaw::linear, 0.5, 0.5, 0.25);
+  auto run = [&](int threads) {
+    REQUIRE(engine::set_max_threads(threads) == threads);
+    const std::vector<std::int64_t> before = engine::team_steps();
+    engine::Simulation s(p, c);
+    engine::run_md(s, 0.05, 400);
+    std::vector<std::int64_t> after = engine::team_steps();
+    std::int64_t counted = 0;
+    for (std::size_t t = 1; t < after.size(); ++t) counted += after[t] - (t < before.size() ? before[t] : 0);
+    return std::pair{s.to_packing(), counted};
+  };
+  const auto [p1, n1] = run(1);
+  const auto [p2, n2] = run(2);
+  engine::set_max_threads(1);
+  CHECK(n1 == 0);    // one thread: nothing to choose, nothing timed
+  CHECK(n2 == 400);  // every step of the governed loop, whatever team ran it
+  CHECK(p1.x == p2.x);
+  CHECK(p1.y == p2.y);
+  CHECK(p1.angle == p2.angle);
 }
