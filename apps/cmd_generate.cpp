@@ -98,6 +98,14 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
                       in.max_torque_residual, static_cast<std::int64_t>(p.contacts.size()), in.steps,
                       in.wall_s, in.termination});
     };
+    // Never silent: during the search for the first jammed state too (a live line on a
+    // terminal, a plain line every 10 s otherwise; JAMKIT_PROGRESS_INTERVAL overrides).
+    go.on_progress = [&](const engine::ProtocolProgress& pg) {
+      bar.update(static_cast<std::size_t>(pg.states),
+                 fmt::format("{}compression step {}, phi {:.7f}, <xi_n> {:.3e}, {} relaxations, {} MD steps",
+                             pg.searching ? "searching for the first jammed state: " : "", pg.compression_step,
+                             pg.phi, pg.mean_overlap, pg.relaxations, pg.md_steps));
+    };
     if (g.verbose)
       go.on_relaxation = [](double phi, const engine::RelaxReport& rr, const char* what) {
         fmt::print(stderr, "  phi {:.7f}  {:<10} {:<9} steps {:>8}  <xi_n> {:.3e}  Nc {:>6}  res {:.2e}  {:.2f} s\n", phi,
@@ -106,7 +114,8 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     const engine::GenerateReport r = engine::generate(scene, *writer, std::move(start), go);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
-    bar.finish(fmt::format("{} states", r.states_total));
+    if (r.termination == "interrupted") bar.interrupted(fmt::format("{} states", r.states_total));
+    else bar.finish(fmt::format("{} states", r.states_total));
 
     if (g.verbose) {
       fmt::print("{:>5} {:>11} {:>9} {:>11} {:>10} {:>10} {:>7} {:>9} {:>8} {}\n", "state", "<xi_n>", "phi",

@@ -116,6 +116,20 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
   bool searching = writer.n_states() == 0;
 
   auto interrupted = [&] { return options.stop && options.stop->load(); };
+  // Progress: the trial being relaxed (phi, its <xi_n> now, the MD steps it took so far).
+  auto progress = [&](double phi, double xi, std::int64_t steps_now) {
+    if (!options.on_progress) return;
+    ProtocolProgress pg;
+    pg.states = static_cast<std::int64_t>(writer.n_states());
+    pg.searching = writer.n_states() == 0;
+    pg.compression_step = relaxations_total + (steps_now >= 0 ? 1 : 0);
+    pg.phi = phi;
+    pg.mean_overlap = xi;
+    pg.relaxations = relaxations_total;
+    pg.md_steps = total_steps + std::max<std::int64_t>(steps_now, 0);
+    pg.wall_s = wall_before + seconds_since(t0);
+    options.on_progress(pg);
+  };
   auto count = [&](const RelaxReport& r) {
     ++relaxations_total;
     ++rep.relaxations;
@@ -204,6 +218,8 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     // trial must be relaxed fully.
     RelaxOptions rt = ro;
     if (!tiny_step) rt.overshoot_overlap = 1.5 * upper;
+    if (options.on_progress)
+      rt.on_tick = [&](std::int64_t steps_now, const ContactSums& cs) { progress(phi_t, cs.mean_overlap(), steps_now); };
     RelaxReport r = relax(trial, rt);
     count(r);
     if (searching) ++search_relaxations, search_steps += r.steps;
@@ -213,6 +229,7 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     }
     auto log = [&](const char* what) {
       if (options.on_relaxation) options.on_relaxation(phi_t, r, what);
+      progress(phi_t, r.mean_overlap, -1);
     };
     if (r.termination == "unjammed") {
       log("unjammed");

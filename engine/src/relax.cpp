@@ -213,7 +213,10 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
         return finish("overshoot");
     }
     if (step >= o.max_steps) return finish("max_steps");
-    if (o.stop && (step & 255) == 0 && o.stop->load(std::memory_order_relaxed)) return finish("interrupted");
+    if ((step & 255) == 0) {
+      if (o.stop && o.stop->load(std::memory_order_relaxed)) return finish("interrupted");
+      if (o.on_tick && step > 0) o.on_tick(step, sim.sums());
+    }
 
     gov.begin_step();
     const bool rebuilt = sim.rebuild_if_moved(pre_step<Rot>(sim, dt, reset, dt_prev, a, b, drag));

@@ -88,3 +88,41 @@ states_per_decade = 4
   core::RunReader reader(out);
   CHECK(reader.n_states() == 9);
 }
+
+TEST_CASE("generate is never silent: plain progress lines while searching, 'interrupted' after SIGINT", "[engine][cli]") {
+  test::TempDir dir;
+  const std::string scene = dir.file("s.toml"), out = dir.file("run.h5"), log = dir.file("err.txt");
+  // N = 400: the search for the first jammed state takes thousands of MD steps.
+  test::write_text(scene, R"([system]
+n_particles = 400
+seed = 3
+[protocol]
+first_mean_overlap = 1e-5
+target_mean_overlap = 1e-3
+states_per_decade = 4
+)");
+  // stderr to a file (not a terminal): plain lines, here at every report (interval 0). Once the
+  // first line is there, SIGINT; the run must stop saying "interrupted", not "done".
+  const std::string cmd = "JAMKIT_PROGRESS_INTERVAL=0 " + jamkit_cmd("generate " + scene + " -o " + out) + " > " +
+                          dir.file("out.txt") + " 2> " + log +
+                          " & pid=$!; for i in $(seq 600); do grep -q 'searching' " + log +
+                          " 2>/dev/null && break; sleep 0.1; done; kill -INT $pid; wait $pid; echo rc=$?";
+  const test::CommandResult r = test::run_command(cmd);
+  const std::string text = test::read_text(log);
+  INFO(r.output << text);
+  CHECK(r.output.find("rc=130") != std::string::npos);  // 128 + SIGINT
+  // A plain progress line of the search: no terminal control characters, every field named.
+  const auto at = text.find("generate: 0/");
+  REQUIRE(at != std::string::npos);
+  const std::string line = text.substr(at, text.find('\n', at) - at);
+  CHECK(line.find("searching for the first jammed state: compression step ") != std::string::npos);
+  CHECK(line.find("phi 0.") != std::string::npos);
+  CHECK(line.find("<xi_n> ") != std::string::npos);
+  CHECK(line.find(" relaxations, ") != std::string::npos);
+  CHECK(line.find(" MD steps") != std::string::npos);
+  CHECK(line.find(" after ") != std::string::npos);  // elapsed seconds
+  CHECK(text.find('\r') == std::string::npos);
+  CHECK(text.find("generate: interrupted after") != std::string::npos);
+  CHECK(text.find("done in") == std::string::npos);
+  CHECK(text.find("--resume") != std::string::npos);
+}

@@ -1,9 +1,12 @@
-// jamkit::core::Progress — progress for long work: a bar on a terminal, periodic plain lines
-// otherwise (logs, CI), nothing with quiet.
+// jamkit::core::Progress — progress for long work: a live line on a terminal, plain lines at
+// most every line_interval_s otherwise (logs, CI), nothing with quiet. Call update() as often
+// as there is news (it prints only when due); the environment variable
+// JAMKIT_PROGRESS_INTERVAL (seconds) overrides the plain-line interval.
 //
 //   core::Progress bar("generate", total_states, core::Verbosity::normal);
 //   bar.update(k, fmt::format("<xi_n> = {:.2e}", xi));
-//   bar.finish("12 states");
+//   bar.finish("12 states");         // "generate: done in 12.3s 12 states"
+//   bar.interrupted("3 states");     // "generate: interrupted after 4.5s 3 states"
 #pragma once
 
 #include <chrono>
@@ -24,6 +27,8 @@ class Progress {
 
   void update(std::size_t done, const std::string& message = "");
   void finish(const std::string& message = "");
+  // The work stopped before it was done (a signal): says so instead of "done".
+  void interrupted(const std::string& message = "");
 
  private:
   std::string label_;
@@ -32,7 +37,8 @@ class Progress {
   double interval_s_;
   bool tty_;
   bool finished_ = false;
-  std::chrono::steady_clock::time_point start_, last_line_;
+  std::chrono::steady_clock::time_point start_, last_line_, last_live_;
+  void end(const char* what, const std::string& message);
 };
 
 }  // namespace jamkit::core

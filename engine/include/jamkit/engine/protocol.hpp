@@ -36,6 +36,18 @@ struct GenerateStart {
   static GenerateStart resume(const core::StoredState& last);
 };
 
+// Where the protocol is, for a progress display (GenerateOptions::on_progress).
+struct ProtocolProgress {
+  std::int64_t states = 0;          // stored so far (in the run file)
+  bool searching = false;           // no state stored yet: the search for the first jammed state
+  std::int64_t compression_step = 0;  // compression steps of the run so far, this one included
+  double phi = core::kNaN;          // packing fraction of the trial being relaxed
+  double mean_overlap = core::kNaN; // its <xi_n> now
+  std::int64_t relaxations = 0;     // finished relaxations of the run
+  std::int64_t md_steps = 0;        // MD steps of the run, the running relaxation's included
+  double wall_s = 0.0;              // seconds of the run (earlier invocations included)
+};
+
 struct GenerateOptions {
   const std::atomic<bool>* stop = nullptr;  // checked between and during relaxations
   // Called after each stored state (index, packing, info): progress display.
@@ -43,6 +55,8 @@ struct GenerateOptions {
   // Called after each relaxation (packing fraction, its report, the decision taken: "unjammed",
   // "rejected", "accepted", "stored"): the --verbose log.
   std::function<void(double, const RelaxReport&, const char*)> on_relaxation;
+  // Called during relaxations (every 256 MD steps) and after each: progress display.
+  std::function<void(const ProtocolProgress&)> on_progress;
   SimulationOptions simulation;             // neighbour-list skin, spatial sorting
   double coarse_phi_step = 0.02;            // initial step in phi while unjammed; halved near jamming
 };

@@ -15,6 +15,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 
@@ -50,6 +51,9 @@ struct RelaxOptions {
   double overshoot_overlap = std::numeric_limits<double>::infinity();
   double overshoot_tol = 1e-4;
   const std::atomic<bool>* stop = nullptr;  // when set and true: end with "interrupted"
+  // Called every 256 steps with the steps so far and the contact sums of the last force
+  // evaluation (progress display); may be empty.
+  std::function<void(std::int64_t, const ContactSums&)> on_tick;
 
   void validate() const;
 };
