@@ -17,6 +17,7 @@
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/core/scene.hpp"
 #include "jamkit/engine/protocol.hpp"
+#include "jamkit/engine/threads.hpp"
 
 namespace jamkit::apps {
 
@@ -46,7 +47,7 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
                   "Continue an interrupted run from its last stored state (with a scene file: verify it is the run's)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--force", o->force, "Replace an existing run file at -o (never an input, never a non-regular file)");
-  cmd->add_option("--threads", o->threads, "OpenMP threads (0 = OMP_NUM_THREADS or all cores)")
+  cmd->add_option("--threads", o->threads, "Most threads to use (0 = OMP_NUM_THREADS or all CPUs available); fewer while that is faster")
       ->check(CLI::NonNegativeNumber);
   return [o, &g] {
     const bool resume = !o->resume.empty();
@@ -56,7 +57,7 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     if (resume && !o->output.empty())
       throw core::InputError("", 0, "--output", o->output, "not allowed with --resume (the run file is appended to)");
     if (resume && o->force) throw core::InputError("", 0, "--force", "", "not with --resume (nothing is replaced)");
-    if (o->threads > 0) omp_set_num_threads(o->threads);
+    const int max_threads = engine::set_max_threads(o->threads);
 
     core::Scene scene;
     engine::GenerateStart start;
@@ -104,6 +105,14 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
                       in.max_torque_residual, static_cast<std::int64_t>(p.contacts.size()), in.steps,
                       in.wall_s, in.termination});
     };
+    // Never silent: during the search for the first jammed state too (a live line on a
+    // terminal, a plain line every 10 s otherwise; JAMKIT_PROGRESS_INTERVAL overrides).
+    go.on_progress = [&](const engine::ProtocolProgress& pg) {
+      bar.update(static_cast<std::size_t>(pg.states),
+                 fmt::format("{}compression step {}, phi {:.7f}, <xi_n> {:.3e}, {} relaxations, {} MD steps",
+                             pg.searching ? "searching for the first jammed state: " : "", pg.compression_step,
+                             pg.phi, pg.mean_overlap, pg.relaxations, pg.md_steps));
+    };
     if (g.verbose)
       go.on_relaxation = [](double phi, const engine::RelaxReport& rr, const char* what) {
         fmt::print(stderr, "  phi {:.7f}  {:<10} {:<9} steps {:>8}  <xi_n> {:.3e}  Nc {:>6}  res {:.2e}  {:.2f} s\n", phi,
@@ -112,7 +121,8 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     const engine::GenerateReport r = engine::generate(scene, *writer, std::move(start), go);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
-    bar.finish(fmt::format("{} states", r.states_total));
+    if (r.termination == "interrupted") bar.interrupted(fmt::format("{} states", r.states_total));
+    else bar.finish(fmt::format("{} states", r.states_total));
 
     if (g.verbose) {
       fmt::print("{:>5} {:>11} {:>9} {:>11} {:>10} {:>10} {:>7} {:>9} {:>8} {}\n", "state", "<xi_n>", "phi",
@@ -122,6 +132,11 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
                    w.phi, w.fn, w.res, w.tres, w.nc, w.steps, w.wall, w.term);
       fmt::print("relaxations {} (rejected steps {}), base dt {:.4g}, relax {:.2f} s, write {:.2f} s\n",
                  r.relaxations, r.rejected_steps, r.dt, r.relax_s, r.write_s);
+      const double whole = r.search_s + r.above_s;
+      fmt::print("below jamming (to the first stored state): {} relaxations, {} MD steps, {:.1f} s ({:.0f}% of the run); "
+                 "above: {} relaxations, {} MD steps, {:.1f} s\n",
+                 r.search_relaxations, r.search_md_steps, r.search_s, whole > 0.0 ? 100.0 * r.search_s / whole : 0.0,
+                 r.above_relaxations, r.above_md_steps, r.above_s);
     }
     if (r.termination == "interrupted") {
       const int sig = g_signal != 0 ? static_cast<int>(g_signal) : SIGINT;
@@ -136,6 +151,8 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     fmt::print("generate: {} states ({} new) to <xi_n> = {:.3e}, {} MD steps, {:.1f} s, max residual {:.2e} (tol {:.0e}) -> {}\n",
                  r.states_total, r.states_stored, r.final_mean_overlap, r.md_steps, r.wall_s, r.max_residual,
                  scene.protocol.tol, path);
+    fmt::print("threads: up to {} ({} CPUs available); {}\n", max_threads, engine::available_cpus(),
+               engine::describe_team_steps());
     if (r.max_steps_states > 0) {
       fmt::print(stderr, "jamkit generate: {} stored states hit protocol.max_relax_steps = {} before reaching tol\n",
                  r.max_steps_states, scene.protocol.max_relax_steps);

@@ -37,6 +37,10 @@ constexpr const char* kGridIndex = "grid_index";          // k of this state on 
 constexpr const char* kSlope = "slope_dxi_dphi";          // current estimate of d<xi_n>/dphi
 constexpr const char* kCoarseStep = "coarse_phi_step";    // step in phi while unjammed
 constexpr const char* kRelaxations = "relaxations";       // relaxations of the run so far
+// The search for the first stored state ("below jamming"): its cost, stored with every state.
+constexpr const char* kSearchRelaxations = "search_relaxations";
+constexpr const char* kSearchSteps = "search_md_steps";
+constexpr const char* kSearchWall = "search_wall_s";
 
 // <r^2> of the scene's radius distribution (the mean disk area is pi <r^2>).
 double mean_r2(const core::SystemParams& sp) {
@@ -297,9 +301,33 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
   bool jammed = false;
   double xi_c = 0.0;
   double phi_c = current.packing_fraction();
+  // The search below jamming: up to and including the first stored state.
+  std::int64_t search_relaxations = 0, search_steps = 0;
+  double search_wall = 0.0;
+  bool searching = writer.n_states() == 0;
 
   auto interrupted = [&] { return options.stop && options.stop->load(); };
-
+  // Progress: the trial being relaxed (phi, its <xi_n> now, the MD steps it took so far).
+  auto progress = [&](double phi, double xi, std::int64_t steps_now) {
+    if (!options.on_progress) return;
+    ProtocolProgress pg;
+    pg.states = static_cast<std::int64_t>(writer.n_states());
+    pg.searching = writer.n_states() == 0;
+    pg.compression_step = relaxations_total + (steps_now >= 0 ? 1 : 0);
+    pg.phi = phi;
+    pg.mean_overlap = xi;
+    pg.relaxations = relaxations_total;
+    pg.md_steps = total_steps + std::max<std::int64_t>(steps_now, 0);
+    pg.wall_s = wall_before + seconds_since(t0);
+    options.on_progress(pg);
+  };
+  auto count = [&](const RelaxReport& r) {
+    ++relaxations_total;
+    ++rep.relaxations;
+    rep.md_steps += r.steps;
+    total_steps += r.steps;
+    rep.relax_s += r.wall_s;
+  };
   if (start.resumed) {
     const core::StateInfo& in = *start.resumed;
     auto get = [&](const char* key) {
@@ -327,22 +355,32 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     wall_before = in.total_wall_s;
     jammed = true;
     xi_c = in.mean_overlap;
+    searching = false;
+    // Runs written before the search's cost was recorded: unknown (NaN / -1).
+    auto opt = [&](const char* key) {
+      auto it = in.extra.find(key);
+      return it == in.extra.end() ? core::kNaN : it->second;
+    };
+    search_wall = opt(kSearchWall);
+    search_steps = std::isfinite(opt(kSearchSteps)) ? static_cast<std::int64_t>(opt(kSearchSteps)) : -1;
+    search_relaxations = std::isfinite(opt(kSearchRelaxations)) ? static_cast<std::int64_t>(opt(kSearchRelaxations)) : -1;
     if (k_next > last_k || in.mean_overlap > pr.target_mean_overlap) {
       rep.termination = "target_reached";
       rep.states_total = static_cast<std::int64_t>(writer.n_states());
       rep.final_mean_overlap = in.mean_overlap;
       rep.wall_s = seconds_since(t0);
       rep.write_s = 0.0;
+      rep.search_relaxations = search_relaxations, rep.search_md_steps = search_steps, rep.search_s = search_wall;
+      rep.above_relaxations = search_relaxations >= 0 ? relaxations_total - search_relaxations : -1;
+      rep.above_md_steps = search_steps >= 0 ? total_steps - search_steps : -1;
+      rep.above_s = wall_before - search_wall;
       return rep;
     }
   } else {
     // Relax the start (a no-op for random placement) and classify it.
     RelaxReport r = relax(current, ro);
-    ++relaxations_total;
-    ++rep.relaxations;
-    rep.md_steps += r.steps;
-    total_steps += r.steps;
-    rep.relax_s += r.wall_s;
+    count(r);
+    ++search_relaxations, search_steps += r.steps;
     if (r.termination == "interrupted") {
       rep.termination = "interrupted";
     } else if (r.termination == "blown_up") {
@@ -367,6 +405,9 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
       break;
     }
     const double target = grid(k_next);
+    const bool first_state = writer.n_states() == 0;
+    const double cap = first_state ? pr.first_state_max_overlap : 0.0;
+    const double upper = std::max(target * window, cap);  // the highest <xi_n> stored
     double dphi = coarse;
     if (jammed) {
       const double c = slope > 0.0 ? slope : 0.5;  // <xi_n> ~ 0.5 (phi - phi_J) for disks near r = 1
@@ -408,18 +449,15 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     // only to be thrown away. A tiny step is always relaxed fully: it is stored in any case.
     // The first state may be accepted anywhere up to first_state_max_overlap (if set): such a
     // trial must be relaxed fully.
-    const bool first_state = writer.n_states() == 0;
-    const double cap = first_state ? pr.first_state_max_overlap : 0.0;
     RelaxOptions rt = ro;
-    if (!tiny_step) rt.overshoot_overlap = std::max(1.5 * target * window, 1.5 * cap);
+    if (!tiny_step) rt.overshoot_overlap = 1.5 * upper;
+    if (options.on_progress)
+      rt.on_tick = [&](std::int64_t steps_now, const ContactSums& cs) { progress(phi_t, cs.mean_overlap(), steps_now); };
     RelaxReport r = relax(trial, rt);
-    ++rep.relaxations;
-    ++relaxations_total;
+    count(r);
+    if (searching) ++search_relaxations, search_steps += r.steps;
     ++since_stored;
     stuck = r.termination == "max_steps" ? stuck + 1 : 0;
-    rep.md_steps += r.steps;
-    total_steps += r.steps;
-    rep.relax_s += r.wall_s;
     if (r.termination == "interrupted") {
       rep.termination = "interrupted";
       break;
@@ -433,6 +471,7 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     }
     auto log = [&](const char* what) {
       if (options.on_relaxation) options.on_relaxation(phi_t, r, what);
+      progress(phi_t, r.mean_overlap, -1);
     };
     if (r.termination == "unjammed") {
       log("unjammed");
@@ -476,6 +515,10 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
     if (xi >= target / window || tiny_step || accept_first) {
       log("stored");
       core::Packing p = trial.to_packing();
+      if (searching) {
+        searching = false;
+        search_wall = wall_before + seconds_since(t0);
+      }
       core::StateInfo info;
       info.mean_overlap = xi;
       info.packing_fraction = trial.packing_fraction();
@@ -492,6 +535,9 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
       info.extra[kSlope] = slope;
       info.extra[kCoarseStep] = coarse;
       info.extra[kRelaxations] = static_cast<double>(relaxations_total);
+      info.extra[kSearchRelaxations] = static_cast<double>(search_relaxations);
+      info.extra[kSearchSteps] = static_cast<double>(search_steps);
+      info.extra[kSearchWall] = search_wall;
       info.extra["rebuilds"] = static_cast<double>(r.rebuilds);
       info.extra["dt"] = ro.dt;
       writer.append_state(p, info);
@@ -524,6 +570,16 @@ GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, Gener
   rep.states_total = static_cast<std::int64_t>(writer.n_states());
   rep.wall_s = seconds_since(t0);
   rep.write_s = writer.write_seconds() - write_s0;
+  const double wall_total = wall_before + rep.wall_s;
+  if (searching) {  // no state stored yet: everything so far was the search
+    search_wall = wall_total;
+  }
+  rep.search_relaxations = search_relaxations;
+  rep.search_md_steps = search_steps;
+  rep.search_s = search_wall;
+  rep.above_relaxations = search_relaxations >= 0 ? relaxations_total - search_relaxations : -1;
+  rep.above_md_steps = search_steps >= 0 ? total_steps - search_steps : -1;
+  rep.above_s = wall_total - search_wall;
   return rep;
 }
 

@@ -36,6 +36,18 @@ struct GenerateStart {
   static GenerateStart resume(const core::StoredState& last);
 };
 
+// Where the protocol is, for a progress display (GenerateOptions::on_progress).
+struct ProtocolProgress {
+  std::int64_t states = 0;          // stored so far (in the run file)
+  bool searching = false;           // no state stored yet: the search for the first jammed state
+  std::int64_t compression_step = 0;  // compression steps of the run so far, this one included
+  double phi = core::kNaN;          // packing fraction of the trial being relaxed
+  double mean_overlap = core::kNaN; // its <xi_n> now
+  std::int64_t relaxations = 0;     // finished relaxations of the run
+  std::int64_t md_steps = 0;        // MD steps of the run, the running relaxation's included
+  double wall_s = 0.0;              // seconds of the run (earlier invocations included)
+};
+
 struct GenerateOptions {
   const std::atomic<bool>* stop = nullptr;  // checked between and during relaxations
   // Called after each stored state (index, packing, info): progress display.
@@ -43,6 +55,8 @@ struct GenerateOptions {
   // Called after each relaxation (packing fraction, its report, the decision taken: "unjammed",
   // "rejected", "accepted", "stored"): the --verbose log.
   std::function<void(double, const RelaxReport&, const char*)> on_relaxation;
+  // Called during relaxations (every 256 MD steps) and after each: progress display.
+  std::function<void(const ProtocolProgress&)> on_progress;
   SimulationOptions simulation;             // neighbour-list skin, spatial sorting
   double coarse_phi_step = 0.02;            // initial step in phi while unjammed; halved near jamming
 };
@@ -68,6 +82,13 @@ struct GenerateReport {
   double wall_s = core::kNaN;
   double relax_s = core::kNaN;      // of which relaxation
   double write_s = core::kNaN;      // of which writing the run file
+  // Below jamming: the search up to and including the first stored state; above: the rest.
+  // Of the whole run (a resumed run adds its earlier invocations; -1 / NaN when the run file
+  // predates these attributes). Seconds are wall time.
+  std::int64_t search_relaxations = -1, search_md_steps = -1;
+  double search_s = core::kNaN;
+  std::int64_t above_relaxations = -1, above_md_steps = -1;
+  double above_s = core::kNaN;
 };
 
 GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, GenerateStart start,
