@@ -402,7 +402,10 @@ TEST_CASE("degenerate starts and resumes are refused with exit 2 (were hangs)", 
     const test::CommandResult r = test::run_command(jamkit_cmd("-q generate --resume " + run));
     INFO(c.name << ": " << r.output);
     CHECK(r.exit_code == 2);
-    CHECK(r.output.find(c.expect) != std::string::npos);
+    // --resume first checks the state against the stored scene (apps/resume_check.cpp), which
+    // names a particle count that differs from system.n_particles before the engine's own check.
+    const bool count_mismatch = r.output.find("particles: the scene has system.n_particles = 100") != std::string::npos;
+    CHECK((r.output.find(c.expect) != std::string::npos || (c.p.x.size() < 2 && count_mismatch)));
     CHECK(core::RunReader(run).n_states() == 1);  // nothing written
     if (c.grid_index != 0.0) continue;
     // The same state as start.from of a new run.

@@ -172,7 +172,7 @@ TEST_CASE("report --formats bogus exits 2 with a message, not a traceback", "[en
   CHECK_THAT(s.output, !Catch::Contains("Traceback"));
 }
 
-TEST_CASE("-o into a missing directory, onto a directory: exit 2 naming it, no temporary left", "[engine][cli]") {
+TEST_CASE("generate -o into a missing directory, onto a directory: exit 2 naming it, no temporary left", "[engine][cli]") {
   test::TempDir dir;
   const std::string scene = dir.file("tiny.toml");
   test::write_text(scene, kTiny);
@@ -188,7 +188,7 @@ TEST_CASE("-o into a missing directory, onto a directory: exit 2 naming it, no t
   CHECK(temporaries(dir.file("run.h5")) == 0);
 }
 
-TEST_CASE("-o into a read-only directory: exit 2 naming it", "[engine][cli]") {
+TEST_CASE("generate -o into a read-only directory: exit 2 naming it", "[engine][cli]") {
   test::TempDir dir;
   const std::string scene = dir.file("tiny.toml");
   test::write_text(scene, kTiny);

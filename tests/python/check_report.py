@@ -51,9 +51,11 @@ def hist_equal(entry, k, name, what):
 
 
 def usable(s, sub):
-    """The fit of a state as the report may draw it: present and converged."""
+    """The fit of a state as the report may draw it: present, converged and off its bounds
+    (docs/report.md: failed or at-bound fits are hollow markers, never curves or series)."""
     f = s.get(sub)
-    return f if isinstance(f, dict) and f.get("converged") is not False else None
+    ok = isinstance(f, dict) and f.get("converged") is not False and not f.get("at_bound")
+    return f if ok else None
 
 
 def series_equal(entry, key, sub=None, err=None):
@@ -112,6 +114,9 @@ if 1 in expect:
             close(c["y"], p_fn(np.array(c["x"]), by_state[k]["fit_fn"]), f"fig1 {panel} fit {k}", 1e-9)
     last = chosen[-1]  # the special cases are drawn for the last state drawn
     for key in ("fit_fn_exp", "fit_fn_gauss"):
+        if usable(by_state[last], key) is None:  # failed or at its bound: not drawn
+            assert f"{key}_state_{last}" not in f1["loglinear_special"], f"a failed {key} is not drawn"
+            continue
         c = f1["loglinear_special"][f"{key}_state_{last}"]
         close(c["y"], p_fn(np.array(c["x"]), by_state[last][key]), f"fig1 {key}", 1e-9)
     for key in ("fn_sigma", "fn_skewness", "fn_excess_kurtosis"):
@@ -126,7 +131,7 @@ if 2 in expect:
             other = list(f2[p].values())[1]
             rows = sorted([s for s in C if usable(s, "fit_fn")], key=lambda s: s["mean_overlap"])
             close(other["value"], [s["fit_fn"][p] for s in rows], f"compare {p}")
-            assert len(f2[p]) == 2, list(f2[p])
+            assert len([k for k in f2[p] if k != "axis"]) == 2, list(f2[p])
 
 if 3 in expect:
     f3 = F["fig3_ft_distribution"]
