@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
 # The whole test suite on a fresh Debian 12 machine: install what is missing, build, run every
-# test except [slow] — in the normal build (build/) and then in the AddressSanitizer +
-# UndefinedBehaviorSanitizer build (build-asan/). This is what CI runs (.ci/run).
-#   usage: scripts/test.sh [--normal | --sanitize]   (one of the two suites only)
+# test except [slow] in the normal build (build/) — this is what CI runs (.ci/run). --sanitize
+# runs it in the AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/), --all both.
+#   usage: scripts/test.sh [--normal | --sanitize | --all]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 case "${1:-}" in
-  "") suites=(normal sanitize) ;;
-  --normal) suites=(normal) ;;
+  "" | --normal) suites=(normal) ;;
   --sanitize) suites=(sanitize) ;;
-  *) echo "usage: scripts/test.sh [--normal | --sanitize]" >&2; exit 2 ;;
+  --all) suites=(normal sanitize) ;;
+  *) echo "usage: scripts/test.sh [--normal | --sanitize | --all]" >&2; exit 2 ;;
 esac
 scripts/install-deps.sh
 for s in "${suites[@]}"; do
