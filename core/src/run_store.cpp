@@ -743,11 +743,16 @@ StateInfo read_info(const Reader& r, hid_t gid, const std::string& base) {
 }
 }  // namespace
 
+// Names the valid range when k is outside it (one message for read_state and read_state_info).
+static void check_state_index(const std::string& path, std::size_t k, std::size_t n_states) {
+  if (k >= n_states)
+    throw InputError(path, 0, "state", std::to_string(k),
+                     n_states == 0 ? std::string("the run holds no state")
+                                   : fmt::format("the run holds states 0..{}", n_states - 1));
+}
+
 StoredState RunReader::read_state(std::size_t k) const {
-  if (k >= n_states_)
-    throw InputError(path_, 0, "state", std::to_string(k),
-                     n_states_ == 0 ? std::string("the run holds no state")
-                                    : fmt::format("the run holds states 0..{}", n_states_ - 1));
+  check_state_index(path_, k, n_states_);
   Reader r(path_);
   const std::string base = fmt::format("/states/{}", k);
   Handle states = r.open_group(r.file(), "states", "/states");
@@ -816,10 +821,7 @@ StoredState RunReader::read_state(std::size_t k) const {
 }
 
 StateInfo RunReader::read_state_info(std::size_t k) const {
-  if (k >= n_states_)
-    throw InputError(path_, 0, "state", std::to_string(k),
-                     n_states_ == 0 ? std::string("the run holds no state")
-                                    : fmt::format("the run holds states 0..{}", n_states_ - 1));
+  check_state_index(path_, k, n_states_);
   Reader r(path_);
   const std::string base = fmt::format("/states/{}", k);
   Handle states = r.open_group(r.file(), "states", "/states");
