@@ -1,6 +1,7 @@
 #include "packing_input.hpp"
 
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include <fmt/format.h>
@@ -52,17 +53,24 @@ CLI::Validator integer_in(long long lo, unsigned long long hi) {
       fmt::format("INT in [{}, {}]", lo, hi));
 }
 
+// The whole string as a finite double (no trailing characters, no nan/inf), else nullopt.
+static std::optional<double> parse_finite(const std::string& s) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (used == 0 || used != s.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
 CLI::Validator finite_in(double lo, double hi) {
   return CLI::Validator(
       [lo, hi](std::string& s) -> std::string {
-        std::size_t used = 0;
-        double v = 0.0;
-        try {
-          v = std::stod(s, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used == 0 || used != s.size() || !std::isfinite(v) || v < lo || v > hi)
+        const std::optional<double> v = parse_finite(s);
+        if (!v || *v < lo || *v > hi)
           return fmt::format("{}: must be a finite number in [{}, {}]", shown(s), lo, hi);
         return {};
       },
@@ -72,14 +80,8 @@ CLI::Validator finite_in(double lo, double hi) {
 CLI::Validator finite_positive() {
   return CLI::Validator(
       [](std::string& s) -> std::string {
-        std::size_t used = 0;
-        double v = 0.0;
-        try {
-          v = std::stod(s, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used == 0 || used != s.size() || !std::isfinite(v) || !(v > 0.0))
+        const std::optional<double> v = parse_finite(s);
+        if (!v || !(*v > 0.0))
           return fmt::format("{}: must be a finite number > 0", shown(s));
         return {};
       },
