@@ -59,6 +59,23 @@ TEST_CASE("the paper study: four systems, three seeds each", "[unit]") {
   CHECK(st.scenes[3].runs[0].scene.contact.law == core::ContactLaw::hertz);
 }
 
+TEST_CASE("the finite-size and relaxer studies: the paper's scene with N and the relaxer overridden",
+          "[unit]") {
+  const core::Study fs = core::load_study(kStudies + "finite-size.toml");
+  REQUIRE(fs.scenes.size() == 2);
+  REQUIRE(fs.n_runs() == 6);
+  CHECK(fs.scenes[0].runs[2].scene.system.n_particles == 1000);
+  CHECK(fs.scenes[1].runs[0].scene.system.n_particles == 4000);
+  CHECK(fs.scenes[1].runs[2].scene.system.seed == 3);
+  CHECK(fs.scenes[0].runs[0].scene.protocol.target_mean_overlap == 2e-2);  // the paper's protocol
+  const core::Study rx = core::load_study(kStudies + "relaxer.toml");
+  REQUIRE(rx.scenes.size() == 2);
+  REQUIRE(rx.n_runs() == 10);
+  for (const auto& sc : rx.scenes) CHECK(sc.runs.front().scene.system.n_particles == 500);
+  CHECK(rx.scenes[0].runs[0].scene.protocol.relaxer == core::Relaxer::fire);
+  CHECK(rx.scenes[1].runs[4].scene.protocol.relaxer == core::Relaxer::damped);
+}
+
 TEST_CASE("bad studies are refused naming file, line, key and value", "[unit]") {
   const std::string dir = kStudies;
   const std::string head = "[study]\nseeds = [1, 2]\n";
