@@ -101,12 +101,21 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
     engine::Simulation sim(p, c);
     p = core::Packing{};  // only the simulation's memory from here on
     const double dt = engine::automatic_dt(params, sim.min_mass(), sim.max_radius());
-    engine::run_md(sim, dt, o->warmup);
+    // a throughput of a blown-up run would be a number of NaN arithmetic: refused (exit 3)
+    auto blew_up = [&](const engine::MdReport& m, const char* phase) {
+      if (m.termination != "blown_up") return false;
+      fmt::print(stderr, "jamkit bench throughput: the {} blew up after {} MD steps (a position or velocity went "
+                 "non-finite at dt = {:.4g}); no throughput reported\n", phase, m.steps, dt);
+      return true;
+    };
+    if (blew_up(engine::run_md(sim, dt, o->warmup), "warm-up"))
+      return static_cast<int>(core::ExitCode::not_converged);
     // CPU time next to wall time: on a shared machine the wall time includes waiting for a core.
     const std::vector<std::int64_t> team0 = engine::team_steps();
     const std::clock_t c0 = std::clock();
     const engine::MdReport r = engine::run_md(sim, dt, o->steps);
     const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    if (blew_up(r, "timed run")) return static_cast<int>(core::ExitCode::not_converged);
     // Timed MD steps by team size (index 0 unused): the engine runs with fewer threads while
     // that is faster (docs/engine.md, Determinism and threads).
     std::string team_list;

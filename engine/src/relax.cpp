@@ -391,26 +391,51 @@ double md_pass(Simulation& s, double dt) {
   return moved;
 }
 
+// run_md's blow-up check, one pass over 4 arrays every kMdBlowUpCheck steps (well under 1% of
+// the steps' cost): every position and velocity finite, and no disk moving more than the
+// smallest radius in one step (|v| dt > r_min: it would pass through its neighbours, a state
+// no quasi-static run comes near; docs/engine.md, Blow-up detection).
+static bool md_state_ok(const Simulation& s, double dt) {
+  const std::size_t n = s.size();
+  const double r_min = *std::min_element(s.radius.begin(), s.radius.end());
+  const double v2_max = (r_min / dt) * (r_min / dt);
+  bool ok = true;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double v2 = s.vx[k] * s.vx[k] + s.vy[k] * s.vy[k];
+    ok &= std::isfinite(s.ux[k]) & std::isfinite(s.uy[k]) & (v2 <= v2_max);  // NaN v2 fails too
+  }
+  return ok;
+}
+
 template <bool Rot>
 MdReport md_impl(Simulation& sim, double dt, std::int64_t n_steps) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::int64_t rebuilds0 = sim.rebuilds();
   std::vector<Sums> blocks;
+  MdReport r;
+  r.steps = n_steps;
   sim.compute_forces(0.0);
   if (n_steps > 0) {
     double moved = pre_step<Rot>(sim, dt, false, dt, 1.0, 0.0, 0.0);
     TeamGovernor gov(sim.size(), sim.n_pairs());
     for (std::int64_t k = 0; k < n_steps; ++k) {
+      if (k % kMdBlowUpCheck == 0 && !md_state_ok(sim, dt)) {
+        // a non-finite state would feed the neighbour list NaN positions (docs/engine.md, Limits)
+        r.steps = k;
+        r.termination = "blown_up";
+        break;
+      }
       gov.begin_step();
       const bool rebuilt = sim.rebuild_if_moved(moved);
       sim.pair_pass(dt);
       if (k + 1 < n_steps) moved = md_pass<Rot>(sim, dt);
       gov.end_step(rebuilt);
     }
-    post_step<Rot>(sim, dt, 0.0, blocks);
+    if (r.termination == "completed") {
+      post_step<Rot>(sim, dt, 0.0, blocks);
+      if (!md_state_ok(sim, dt)) r.termination = "blown_up";
+    }
   }
-  MdReport r;
-  r.steps = n_steps;
   r.rebuilds = sim.rebuilds() - rebuilds0;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;

@@ -106,6 +106,34 @@ states_per_decade = 2
 
 }  // namespace
 
+TEST_CASE("run_md stops at a blow-up and says so instead of integrating NaN", "[engine][unit]") {
+  const core::Packing p = jammed(64, 0.87, 11, 1.0, 1.0);
+  const core::ContactParams c = test::contact(core::ContactLaw::linear, 0.0, 0.0, 0.0);
+  SECTION("a healthy run completes every step") {
+    engine::Simulation s(p, c);
+    const engine::MdReport r = engine::run_md(s, 0.05, 300);
+    CHECK(r.termination == "completed");
+    CHECK(r.steps == 300);
+  }
+  SECTION("a non-finite velocity is caught before the first step") {
+    engine::Simulation s(p, c);
+    s.vx[7] = kNaN;
+    const engine::MdReport r = engine::run_md(s, 0.05, 300);
+    CHECK(r.termination == "blown_up");
+    CHECK(r.steps == 0);
+  }
+  SECTION("a runaway disk (moving more than its radius per step) is caught, and so is one that turns up later") {
+    engine::Simulation s(p, c);
+    REQUIRE(engine::run_md(s, 0.05, 100).termination == "completed");
+    s.vy[5] = 25.0;  // |v| dt = 1.25 > r = 1: finite, but it would pass through its neighbours
+    const engine::MdReport r = engine::run_md(s, 0.05, 1000);
+    CHECK(r.termination == "blown_up");
+    CHECK(r.steps == 0);
+    s.vy[5] = 15.0;  // |v| dt = 0.75 < r: runs
+    CHECK(engine::run_md(s, 0.05, 10).termination == "completed");
+  }
+}
+
 TEST_CASE("velocity Verlet with contact damping: stable 3% under the damped oscillator's limit, divergent 10% above",
           "[engine][known-answer]") {
   // Equal disks, frictionless, linear: stiffness K = kn L and dashpot C = (m/2) gamma L share

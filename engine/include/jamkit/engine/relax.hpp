@@ -136,10 +136,15 @@ RelaxReport relax(Simulation& sim, const RelaxOptions& options);
 // Plain velocity-Verlet dynamics (as LAMMPS fix nve/sphere with the disk inertia) under the
 // contact law alone: n_steps steps of dt. Forces are evaluated once before the first step.
 struct MdReport {
-  std::int64_t steps = -1;
+  std::int64_t steps = -1;  // steps run (fewer than asked when blown up)
   std::int64_t rebuilds = -1;
   double wall_s = core::kNaN;
+  // "completed", or "blown_up": a position or velocity went non-finite or a disk moved more
+  // than the smallest radius in one step (checked every kMdBlowUpCheck steps and after the
+  // last; the run stops at the first check that fails).
+  std::string termination = "completed";
 };
+inline constexpr std::int64_t kMdBlowUpCheck = 64;
 MdReport run_md(Simulation& sim, double dt, std::int64_t n_steps);
 
 }  // namespace jamkit::engine
