@@ -29,10 +29,12 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis_output.hpp"
+#include "resume_check.hpp"
 #include "commands.hpp"
 #include "study_ensemble.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/run_store.hpp"
+#include "jamkit/core/scene.hpp"
 #include "jamkit/core/study.hpp"
 
 namespace jamkit::apps {
@@ -197,9 +199,19 @@ int run_study(const StudyArgs& a, const GlobalOptions& g) {
     if (ec) throw core::InputError((dir / sc.name).string(), 0, "-o", dir.string(), "cannot create folder: " + ec.message());
     for (const auto& run : sc.runs) {
       const RunPaths p = paths_of(dir, sc, run.seed);
-      if (fs::exists(p.scene) && read_text(p.scene) != run.text)
-        throw core::InputError(p.scene.string(), 0, "scene", "",
-                               "this output folder holds a run of a different scene; use another -o or remove it");
+      if (!fs::exists(p.scene)) continue;
+      const std::string earlier = read_text(p.scene);
+      if (earlier == run.text) continue;
+      // Written by another study file (another seed list, a subset, the file moved): the same
+      // run if every scene key is the same (docs/study.md, Resuming); else refused, naming the key.
+      const auto a = scene_key_values(core::parse_scene(earlier, p.scene.string()));
+      const auto b = scene_key_values(run.scene);
+      for (std::size_t q = 0; q < a.size(); ++q)
+        if (a[q].second != b[q].second)
+          throw core::InputError(p.scene.string(), 0, a[q].first, a[q].second,
+                                 fmt::format("this output folder holds a run of a different scene (the study asks "
+                                             "for {} = {}); use another -o or remove it",
+                                             b[q].first, b[q].second));
     }
   }
 

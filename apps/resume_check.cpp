@@ -49,6 +49,8 @@ std::vector<std::pair<std::string, std::string>> scene_fields(const core::Scene&
 
 }  // namespace
 
+std::vector<std::pair<std::string, std::string>> scene_key_values(const core::Scene& s) { return scene_fields(s); }
+
 ResumePlan verify_resume(const core::RunReader& run, const core::Scene* given) {
   const std::string& path = run.path();
   const std::string why = "--resume continues only a run written by jamkit generate, with its own scene";

@@ -7,6 +7,9 @@
 #pragma once
 
 #include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/core/scene.hpp"
@@ -19,5 +22,9 @@ struct ResumePlan {
 };
 
 ResumePlan verify_resume(const core::RunReader& run, const core::Scene* given);
+
+// Every key of a scene with its value (docs/scenes.md's names), in a fixed order: two scene
+// texts describe the same run iff these are equal, whatever their comments and layout.
+std::vector<std::pair<std::string, std::string>> scene_key_values(const core::Scene& s);
 
 }  // namespace jamkit::apps

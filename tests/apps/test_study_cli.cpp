@@ -123,6 +123,10 @@ TEST_CASE("jamkit study runs the CI study end to end, then skips finished runs",
     CHECK(md.find("## Hertz-Mindlin, mu = 0.5 (`hertz`, N = 200)") != std::string::npos);
     const json fd = read_json(out / "report" / "study_figure_data.json");
     CHECK(fd["figures"]["study_fig2_fit_parameters"]["fit_fn.delta"].contains("linear"));
+    // pooled against averaged is drawn for states of several seeds (for one they are the same)
+    const json& pooled = fd["figures"]["study_pooled_vs_averaged"]["density"];
+    REQUIRE(!pooled.empty());
+    for (const auto& [grid, d] : pooled.items()) CHECK(d["n_seeds"].get<int>() >= 2);
     // a folder that is not a study's output
     r = test::run_jamkit("report " + dir.path().string() + " -o " + (out / "r2").string());
     CHECK(r.exit_code == 2);
@@ -135,6 +139,34 @@ TEST_CASE("jamkit study runs the CI study end to end, then skips finished runs",
     CHECK(r.output.find("done earlier") != std::string::npos);
     CHECK(r.output.find("generating") == std::string::npos);
     CHECK(test::read_text((out / "ensemble.json").string()) == before);
+  }
+  SECTION("another study file naming the same scenes (a subset of seeds, elsewhere) reuses the runs; a changed key is refused") {
+    std::string text = test::read_text(kCi);
+    const std::string scenes = std::string(JAMKIT_SOURCE_DIR) + "/data/scenes/";
+    for (std::size_t at; (at = text.find("\"../scenes/")) != std::string::npos;)
+      text.replace(at, 11, "\"" + scenes);
+    const std::size_t seeds = text.find("seeds = [1, 2]");
+    REQUIRE(seeds != std::string::npos);
+    text.replace(seeds, 14, "seeds = [1]");
+    test::write_text(dir.file("subset.toml"), text);
+    const std::string before = test::read_text((out / "linear" / "seed-1.toml").string());
+    r = test::run_jamkit("study " + dir.file("subset.toml") + " -o " + out.string());
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    CHECK(r.output.find("linear seed 1: done earlier") != std::string::npos);
+    CHECK(r.output.find("hertz seed 1: done earlier") != std::string::npos);
+    CHECK(r.output.find("generating") == std::string::npos);
+    CHECK(test::read_text((out / "linear" / "seed-1.toml").string()) == before);  // the earlier file is kept
+    // the same scenes with N changed: refused before any run, naming the key and both values
+    const std::size_t set = text.find("system.n_particles = 200");
+    REQUIRE(set != std::string::npos);
+    text.replace(set, 24, "system.n_particles = 210");
+    test::write_text(dir.file("changed.toml"), text);
+    r = test::run_jamkit("study " + dir.file("changed.toml") + " -o " + out.string());
+    CHECK(r.exit_code == 2);
+    CHECK(r.output.find("system.n_particles = 200") != std::string::npos);
+    CHECK(r.output.find("system.n_particles = 210") != std::string::npos);
+    CHECK(r.output.find("different scene") != std::string::npos);
   }
   SECTION("interrupted between runs: the missing run is made again, the same ensemble") {
     const fs::path again = dir.path() / "again";
