@@ -123,7 +123,7 @@ def trend_line(sc, key, f="{:.3g}"):
     be = ye[okx][-1] if okx.any() else float("nan")
     sa = ee[okx][0] if okx.any() else float("nan")
     sb = ee[okx][-1] if okx.any() else float("nan")
-    rho = spearman(np.log10(xe), ye)
+    rho = spearman(np.log10(xe), ye) if len(xe) else float("nan")
     return (f"seed {sc.seed}: {f.format(a1)} → {f.format(b1)} ({p1:+.0f}%), "
             f"range {f.format(np.nanmin(y1))}–{f.format(np.nanmax(y1))}; "
             f"ensemble: {fmt_pm(ae, sa, f)} → {fmt_pm(be, sb, f)} "
@@ -178,13 +178,35 @@ def tail_loglik(path, states):
     return np.array(res)
 
 
+def single_seed_state(st):
+    """One analysed state as an ensemble state of one seed (sem NaN), for a study still running."""
+    obs = {}
+    for k, v in st.items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            obs[k] = {"mean": v, "sem": None, "n": 1}
+        elif isinstance(v, dict) and k.startswith("fit_") and fit_ok(v):
+            for kk, vv in v.items():
+                if isinstance(vv, (int, float)) and not isinstance(vv, bool):
+                    obs[f"{k}.{kk}"] = {"mean": vv, "sem": None, "n": 1}
+    return {"observables": obs}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("dir")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json")
     a = ap.parse_args()
-    ens = json.load(open(os.path.join(a.dir, "ensemble.json")))
+    path = os.path.join(a.dir, "ensemble.json")
+    if os.path.exists(path):
+        ens = json.load(open(path))
+    else:  # a study still running: the finished runs of --seed, no ensemble columns
+        ens = {"fit_weights": "(no ensemble.json yet)", "scenes": []}
+        for d in sorted(glob.glob(os.path.join(a.dir, "*", f"seed-{a.seed}.done.json"))):
+            name = os.path.basename(os.path.dirname(d))
+            an = json.load(open(d.replace(".done.json", ".analysis.json")))["states"]
+            ens["scenes"].append({"name": name, "label": name, "runs": [json.load(open(d))],
+                                  "states": [single_seed_state(st) for st in an]})
     scenes = [Scene(a.dir, sc, a.seed) for sc in ens["scenes"]]
     out = {}
 
@@ -292,21 +314,31 @@ def main():
     block("Pearson(fn, eta) ~ 0 for weak, robustly negative for strong", pearson_line)
 
     def pooled_line(sc):
+        """Per matched state with >= 2 seeds: the median relative difference of pooled and
+        averaged P(f~n) over the bins where the averaged density is above 5% of its peak, and
+        the seeds' relative spread of <fn> (std / mean), which is what pooling mixes."""
         scd = next(s for s in ens["scenes"] if s["name"] == sc.name)
-        parts = []
-        multi = [d for d in scd.get("fn_distributions", []) if d["n_seeds"] >= 2]
-        for d in multi[:1] + multi[-1:]:
+        by_k = {st.get("grid_index"): st for st in scd.get("states", [])}
+        meds, spreads, xis = [], [], []
+        for d in scd.get("fn_distributions", []):
+            if d["n_seeds"] < 2 or d["grid_index"] not in by_k:
+                continue
             lin = d["lin"]
             avg = np.array([num(v) for v in lin["averaged"]])
-            sem = np.array([num(v) for v in lin["averaged_sem"]])
             pooled = np.array([num(v) for v in lin["pooled"]])
             ok = avg > 0.05 * np.nanmax(avg)
-            dev = np.abs(pooled[ok] - avg[ok])
-            z = dev / np.where(sem[ok] > 0, sem[ok], np.nan)
-            parts.append(f"grid {d['grid_index']} ({d['n_seeds']} seeds): max |pooled − averaged| "
-                         f"{np.nanmax(dev):.4f} ({100 * np.nanmax(dev / avg[ok]):.1f}% of averaged), "
-                         f"max {np.nanmax(z):.1f} s.e.")
-        return "; ".join(parts) if parts else "—"
+            meds.append(float(np.nanmedian(np.abs(pooled[ok] - avg[ok]) / avg[ok])))
+            mf = by_k[d["grid_index"]]["observables"]["mean_fn"]
+            spreads.append(num(mf["sem"]) * math.sqrt(mf["n"]) / num(mf["mean"]))
+            xis.append(num(by_k[d["grid_index"]]["observables"]["state_mean_overlap"]["mean"]))
+        if not meds:
+            return "—"
+        meds, spreads = np.array(meds), np.array(spreads)
+        r = float(np.corrcoef(spreads, meds)[0, 1]) if len(meds) > 2 else float("nan")
+        return (f"{len(meds)} matched states (⟨ξn⟩ {min(xis):.2e}–{max(xis):.2e}): median per-bin |pooled − averaged| / "
+                f"averaged {100 * meds.min():.1f}–{100 * meds.max():.1f}% (first {100 * meds[0]:.1f}%, last {100 * meds[-1]:.1f}%); "
+                f"seeds' relative spread of <fn> {100 * spreads.min():.1f}–{100 * spreads.max():.1f}%; "
+                f"Pearson(spread, difference) = {r:+.2f}")
     block("P(f~n): pooled against averaged over seeds", pooled_line)
 
     if a.json:

@@ -108,6 +108,9 @@ def pooled_vs_averaged(rec, out, fmts, scene):
     dists = [d for d in scene.get("fn_distributions", []) if "lin" in d]
     if not dists:
         return False
+    # pooled and averaged are the same thing for one seed: show states of several where there are
+    several = [d for d in dists if d.get("n_seeds", 0) >= 2]
+    dists = several or dists
     picks = sorted({0, len(dists) // 2, len(dists) - 1})
     fig, axs = plt.subplots(1, 2, figsize=(11, 4))
     colors = jr.state_colors(len(picks))
@@ -128,8 +131,14 @@ def pooled_vs_averaged(rec, out, fmts, scene):
             # the ratio only where the averaged density is well sampled (a few counts per bin)
             ratio = np.where(avg > 0.05 * np.nanmax(avg), pooled / avg, np.nan)
         axs[1].plot(x, ratio, "o-", ms=3, color=c, label=lab)
-        rec.put(name, "density", str(d["grid_index"]), centers=x, averaged=avg, averaged_sem=sem, pooled=pooled)
+        rec.put(name, "density", str(d["grid_index"]), centers=x, averaged=avg, averaged_sem=sem, pooled=pooled,
+                n_seeds=d["n_seeds"])
     axs[0].set_yscale("log")
+    # an error bar reaching zero must not stretch the log axis over decades of nothing
+    lows = [v for d in (rec.data.get(name, {}).get("density", {}) or {}).values()
+            for v in np.asarray(d.get("averaged", []), float) if v > 0]
+    if lows:
+        axs[0].set_ylim(bottom=0.3 * min(lows))
     axs[0].set_xlabel(r"$\tilde f_n$")
     axs[0].set_ylabel(r"$P(\tilde f_n)$")
     axs[0].legend(fontsize=6)
