@@ -5,6 +5,7 @@ include(GNUInstallDirs)
 # so that tests link the same code the command runs.
 add_library(jamkit_cli_support
   analysis_output.cpp
+  command_json.cpp
   fit_json.cpp
   output_path.cpp
   packing_input.cpp

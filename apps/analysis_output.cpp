@@ -328,6 +328,23 @@ std::string table_text(const std::vector<ordered_json>& states) {
   return s;
 }
 
+nlohmann::ordered_json analyze_state(const core::Packing& p, const core::StateInfo* info,
+                                     const std::string& source, std::int64_t state,
+                                     const std::string& where, const std::string& scene_text,
+                                     const network::NetworkOptions& net,
+                                     const network::AnalysisOptions& opt, double mu_override,
+                                     const network::RigidityOptions* rigidity,
+                                     network::AnalysisReport* report) {
+  // One network per state, shared by every part of its analysis.
+  const network::ForceNetwork fnet =
+      network::build_force_network(p, network_options(net, mu_override, p, scene_text, where));
+  auto r = network::analyze(fnet, opt);
+  ordered_json j = state_json(r, source, state, info);
+  if (rigidity) j["rigidity"] = rigidity_json(network::analyze_rigidity(fnet, *rigidity));
+  if (report) *report = std::move(r);
+  return j;
+}
+
 RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_t>& states,
                         const network::NetworkOptions& net, const network::AnalysisOptions& opt,
                         double mu_override, bool histograms,
@@ -340,12 +357,10 @@ RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_
   for (std::size_t q = 0; q < states.size(); ++q) {
     const std::size_t k = states[q];
     const core::StoredState s = run.read_state(k);
-    // One network per state, shared by every part of its analysis.
-    const network::ForceNetwork fnet = network::build_force_network(
-        s.packing, network_options(net, mu_override, s.packing, scene_text, fmt::format("{}:/states/{}", run.path(), k)));
-    const auto r = network::analyze(fnet, opt);
-    out.states.push_back(state_json(r, run.path(), static_cast<std::int64_t>(k), &s.info));
-    if (rigidity) out.states.back()["rigidity"] = rigidity_json(network::analyze_rigidity(fnet, *rigidity));
+    network::AnalysisReport r;
+    out.states.push_back(analyze_state(s.packing, &s.info, run.path(), static_cast<std::int64_t>(k),
+                                       fmt::format("{}:/states/{}", run.path(), k), scene_text, net, opt,
+                                       mu_override, rigidity, &r));
     if (histograms) out.groups.merge(histogram_groups(r, histogram_base(static_cast<std::int64_t>(k))));
     if (on_state) on_state(k, r);
     bar.update(q + 1, fmt::format("state {}", k));

@@ -74,6 +74,19 @@ std::map<std::string, core::NamedArrays> histogram_groups(const network::Analysi
 // histogram groups. `on_state` (optional) sees each report as it is made (for terminal
 // summaries). With `rigidity` (not null), each state also gets network::analyze_rigidity of the
 // same network, stored under "rigidity" (rigidity_json).
+// One state as analyze_run analyses it: its network (network_options(net, mu_override, p,
+// scene_text, where); `where` names the state in messages), network::analyze, state_json(r,
+// source, state, info) and, with `rigidity` (not null), "rigidity" of the same network.
+// `report` (optional) receives the analysis report. The Python module (python/module.cpp)
+// calls it for packings of numpy arrays, so that both give the same object.
+nlohmann::ordered_json analyze_state(const core::Packing& p, const core::StateInfo* info,
+                                     const std::string& source, std::int64_t state,
+                                     const std::string& where, const std::string& scene_text,
+                                     const network::NetworkOptions& net,
+                                     const network::AnalysisOptions& opt, double mu_override,
+                                     const network::RigidityOptions* rigidity,
+                                     network::AnalysisReport* report = nullptr);
+
 struct RunAnalysis {
   std::vector<nlohmann::ordered_json> states;
   std::map<std::string, core::NamedArrays> groups;

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis_output.hpp"
+#include "command_json.hpp"
 #include "commands.hpp"
 #include "output_path.hpp"
 #include "packing_input.hpp"
@@ -16,21 +17,6 @@
 #include "jamkit/network/rigidity.hpp"
 
 namespace jamkit::apps {
-namespace {
-
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-nlohmann::json to_json(const network::VariantReport& v) {
-  if (!v.computed) return {{"computed", false}, {"skipped_because", v.skipped_because}};
-  return {{"computed", true}, {"equations", v.equations}, {"unknowns", v.unknowns}, {"rank", v.rank},
-          {"indeterminacy", v.indeterminacy}, {"floppy_modes", v.floppy_modes},
-          {"floppy_modes_total", v.floppy_modes_total}, {"trivial_modes", v.trivial_modes},
-          {"counting_estimate", v.counting_estimate}, {"residual", number(v.residual)},
-          {"rank_tolerance", number(v.tolerance_used)}, {"rank_tolerance_rule", v.tolerance_rule},
-          {"build_s", number(v.build_s)}, {"rank_s", number(v.rank_s)}, {"termination", v.termination}};
-}
-
-}  // namespace
 
 Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
   auto* cmd = app.add_subcommand("rigidity", "Rank of the equilibrium matrix and degree of force indeterminacy");
@@ -92,14 +78,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
                    r.rank_backend, r.frictional.tolerance_used, r.frictional.tolerance_rule, r.rattler_rule);
     }
     if (!o->json.empty()) {
-      nlohmann::json j = {{"n_particles", r.n_particles},
-                          {"n_rattlers", r.n_rattlers}, {"n_nonrattlers", r.n_nonrattlers},
-                          {"n_contacts", r.n_contacts}, {"n_mobilized", r.n_mobilized}, {"friction", number(r.friction)}, {"friction_source", r.friction_source},
-                          {"z", number(r.z)}, {"z_iso", number(r.z_iso)}, {"delta_z", number(r.delta_z)},
-                          {"rattler_rule", r.rattler_rule}, {"mobilized_threshold", r.mobilized_threshold},
-                          {"rank_backend", r.rank_backend}, {"total_s", r.total_s},
-                          {"frictional", to_json(r.frictional)}, {"frictionless", to_json(r.frictionless)},
-                          {"mobilized", to_json(r.mobilized)}};
+      nlohmann::json j = rigidity_report_json(r);
       j.update(input_json(s));  // source, state, and the LAMMPS dump names
       write_output_file(o->json, j.dump(2) + "\n", "--json");
     }

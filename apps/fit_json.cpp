@@ -48,6 +48,11 @@ json bootstrap_json(const network::Bootstrap& b, bool fn) {
 }  // namespace
 
 void add_fit_json(nlohmann::ordered_json& state, const network::FnFitReport& fn, const network::FtFitReport& ft) {
+  add_fn_fit_json(state, fn);
+  add_ft_fit_json(state, ft);
+}
+
+void add_fn_fit_json(nlohmann::ordered_json& state, const network::FnFitReport& fn) {
   json free = fn_fit_json(fn.free, false);
   free["preferred"] = fn.preferred;
   free["bins"] = count(fn.bins_used);
@@ -56,6 +61,9 @@ void add_fit_json(nlohmann::ordered_json& state, const network::FnFitReport& fn,
   state["fit_fn"] = std::move(free);
   state["fit_fn_exp"] = fn_fit_json(fn.exponential, true);
   state["fit_fn_gauss"] = fn_fit_json(fn.gaussian, true);
+}
+
+void add_ft_fit_json(nlohmann::ordered_json& state, const network::FtFitReport& ft) {
   if (!ft.applicable) {
     state["fit_ft"] = nullptr;
     return;

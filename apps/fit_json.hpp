@@ -21,6 +21,10 @@
 namespace jamkit::apps {
 
 void add_fit_json(nlohmann::ordered_json& state, const network::FnFitReport& fn, const network::FtFitReport& ft);
+// The two halves of add_fit_json: fit_fn, fit_fn_exp, fit_fn_gauss; fit_ft (jamkit.fit_fn and
+// jamkit.fit_ft of the Python module).
+void add_fn_fit_json(nlohmann::ordered_json& state, const network::FnFitReport& fn);
+void add_ft_fit_json(nlohmann::ordered_json& state, const network::FtFitReport& ft);
 
 // Scalar columns for the --all table / CSV, flattened as in docs/analysis-output.md
 // ("fit_fn.delta", "fit_fn.errors.delta", ..., "fit_ft.b"); NaN where undefined.
