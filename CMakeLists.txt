@@ -14,6 +14,13 @@ option(JAMKIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(JAMKIT_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(JAMKIT_FUZZ "Build the libFuzzer harnesses (clang only; scripts/fuzz.sh)" OFF)
 option(JAMKIT_NATIVE "Tune for the build machine (-march=native): the suite builds and runs on one machine" ON)
+option(JAMKIT_PYTHON_MODULE "Build the Python module `jamkit` (pybind11, for /usr/bin/python3; docs/python.md)" ON)
+# Not in the sanitized or fuzzing builds (an instrumented extension needs an instrumented
+# interpreter).
+set(JAMKIT_BUILD_PYTHON OFF)
+if(JAMKIT_PYTHON_MODULE AND NOT JAMKIT_FUZZ AND NOT JAMKIT_SANITIZE)
+  set(JAMKIT_BUILD_PYTHON ON)
+endif()
 
 include(cmake/Dependencies.cmake)
 include(cmake/Warnings.cmake)
@@ -37,6 +44,17 @@ add_subdirectory(engine)
 add_subdirectory(network)
 add_subdirectory(apps)
 add_subdirectory(bench)
+if(JAMKIT_BUILD_PYTHON)
+  # The libraries are linked into the Python extension, a shared object: position-independent
+  # code (the executables stay as they are). -fno-semantic-interposition keeps GCC inlining the
+  # libraries' own functions as without -fPIC (nothing interposes them), so the command and the
+  # module run the same code at the same speed.
+  foreach(lib jamkit_core jamkit_solvers jamkit_engine jamkit_network jamkit_cli_support)
+    set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    target_compile_options(${lib} PRIVATE -fno-semantic-interposition)
+  endforeach()
+  add_subdirectory(python)
+endif()
 
 if(JAMKIT_BUILD_TESTS)
   enable_testing()

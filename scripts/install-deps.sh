@@ -9,9 +9,12 @@ packages=(
   libopenblas0-openmp
   catch2 libcli11-dev libtomlplusplus-dev libfmt-dev nlohmann-json3-dev
   python3 python3-numpy python3-h5py python3-matplotlib
+  pybind11-dev python3-dev python3-pytest
 )
 # libopenblas0-openmp: an optimized BLAS under CHOLMOD/SPQR/MUMPS (Debian alternatives pick it
 # over the reference BLAS); its OpenMP build runs serially inside our own parallel regions.
+# pybind11-dev, python3-dev: the Python module `jamkit` (python/, docs/python.md); python3-pytest:
+# its tests.
 # Optional peers for benchmarks (not needed to build or test): lammps.
 # Optional for fuzzing (scripts/fuzz.sh; not needed to build or test — the test suite replays the
 # fuzz corpora with the normal compiler): clang-14 and libFuzzer.

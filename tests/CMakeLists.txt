@@ -65,3 +65,14 @@ jamkit_add_tests(jamkit_engine_tests
 jamkit_add_tests(jamkit_apps_tests
   SOURCES apps/test_study_ensemble.cpp apps/test_study_cli.cpp
   LIBS jamkit::cli_support)
+
+# The Python module (python/, docs/python.md): pytest under Debian's /usr/bin/python3, one CTest
+# test per file, against the jamkit command of this build.
+if(JAMKIT_BUILD_PYTHON)
+  foreach(file test_python_module test_python_generate)
+    add_test(NAME python_${file}
+      COMMAND ${JAMKIT_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/${file}.py)
+    set_tests_properties(python_${file} PROPERTIES TIMEOUT 600
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;JAMKIT_BINARY=$<TARGET_FILE:jamkit>;PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+endif()
