@@ -96,3 +96,40 @@ def test_sigint_stops_generate_leaving_a_readable_run(tmp_path):
     assert not os.path.exists(str(out) + ".lock")
     info = jamkit_cli("info", str(out))
     assert info.returncode == 0
+
+
+def test_not_converged_is_an_exception_with_the_cli_line(tmp_path):
+    scene = {"system": dict(SMALL_SCENE["system"]), "protocol": dict(SMALL_SCENE["protocol"], max_states=1)}
+    with pytest.raises(jamkit.NotConverged) as e:
+        jamkit.generate(scene, tmp_path / "py.h5", threads=1)
+    assert str(e.value) == "stopped at protocol.max_states = 1 before the target <xi_n>"
+    assert e.value.report["termination"] == "max_states" and e.value.report["states_total"] == 1
+    assert len(jamkit.open_run(tmp_path / "py.h5")) == 1  # the stored state is kept
+    (tmp_path / "s.toml").write_text(jamkit.scene_toml(scene))
+    r = jamkit_cli("generate", str(tmp_path / "s.toml"), "-o", str(tmp_path / "cli.h5"), check=False)
+    assert r.returncode == 3 and r.stderr.strip().endswith("jamkit generate: " + str(e.value))
+
+
+def test_the_gil_is_released_while_the_engine_runs(tmp_path):
+    import threading
+    import time
+    ticks, done = [], threading.Event()
+
+    def count():
+        while not done.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.005)
+
+    t = threading.Thread(target=count)
+    t.start()
+    t0 = time.perf_counter()
+    try:
+        jamkit.generate(SMALL_SCENE, tmp_path / "gil.h5", threads=1)
+    finally:
+        done.set()
+        t.join()
+    wall = time.perf_counter() - t0
+    # A thread blocked on the GIL would not tick at all during the run; the largest gap
+    # between ticks stays far below the run's wall time.
+    gaps = np.diff(ticks)
+    assert wall > 0.5 and len(ticks) > 20 and gaps.max() < 0.5 * wall
