@@ -45,10 +45,19 @@ add_subdirectory(network)
 add_subdirectory(apps)
 add_subdirectory(bench)
 if(JAMKIT_BUILD_PYTHON)
+  # FindPython pointed at Debian's interpreter (JAMKIT_PYTHON), whose numpy the module is used with.
+  set(PYBIND11_FINDPYTHON ON)
+  set(Python_EXECUTABLE ${JAMKIT_PYTHON})
+  find_package(pybind11 2.10 CONFIG QUIET)
+  if(NOT pybind11_FOUND)
+    message(WARNING "pybind11 not found: the Python module is not built (scripts/install-deps.sh installs pybind11-dev)")
+    set(JAMKIT_BUILD_PYTHON OFF)
+  endif()
+endif()
+if(JAMKIT_BUILD_PYTHON)
   # The libraries are linked into the Python extension, a shared object: position-independent
-  # code (the executables stay as they are). -fno-semantic-interposition keeps GCC inlining the
-  # libraries' own functions as without -fPIC (nothing interposes them), so the command and the
-  # module run the same code at the same speed.
+  # code (the executables stay as they are). -fno-semantic-interposition lets GCC inline and
+  # call the libraries' own functions directly, as without -fPIC (nothing interposes them).
   foreach(lib jamkit_core jamkit_solvers jamkit_engine jamkit_network jamkit_cli_support)
     set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
     target_compile_options(${lib} PRIVATE -fno-semantic-interposition)
@@ -64,4 +73,4 @@ endif()
 message(STATUS "jamkit ${PROJECT_VERSION} (${JAMKIT_GIT_HASH}), build type ${CMAKE_BUILD_TYPE}, sanitizers ${JAMKIT_SANITIZE}")
 message(STATUS "  Eigen ${Eigen3_VERSION}; HDF5 ${HDF5_VERSION}; GSL ${GSL_VERSION}; Ipopt ${IPOPT_VERSION}")
 message(STATUS "  SuiteSparse: SPQR ${SPQR_LIBRARY}, CHOLMOD ${CHOLMOD_LIBRARY}")
-message(STATUS "  OpenMP ${OpenMP_CXX_FOUND}; Catch2 ${Catch2_VERSION}; python ${JAMKIT_PYTHON}")
+message(STATUS "  OpenMP ${OpenMP_CXX_FOUND}; Catch2 ${Catch2_VERSION}; python ${JAMKIT_PYTHON}; Python module ${JAMKIT_BUILD_PYTHON}")

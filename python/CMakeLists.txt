@@ -1,8 +1,6 @@
 # The Python module `jamkit` (docs/python.md), built for Debian's /usr/bin/python3 (JAMKIT_PYTHON,
 # whose numpy, h5py and matplotlib the tests and the worked example use): build/python/jamkit*.so.
-set(PYBIND11_FINDPYTHON ON)
-set(Python_EXECUTABLE ${JAMKIT_PYTHON})
-find_package(pybind11 2.10 CONFIG REQUIRED)
+# pybind11 is found by the top-level CMakeLists.txt (the module is skipped without it).
 
 # NO_EXTRAS: no link-time optimization. The work is done in the libraries, built as for the
 # command; the glue (argument conversion, JSON to dicts) is compiled at -O1 to keep the build
