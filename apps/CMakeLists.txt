@@ -26,6 +26,8 @@ add_executable(jamkit
   cmd_indeterminacy.cpp
   resume_check.cpp
   cmd_study.cpp
+  cmd_export.cpp
+  cmd_import.cpp
 )
 target_link_libraries(jamkit PRIVATE jamkit::cli_support jamkit::core jamkit::engine
   jamkit::network jamkit::solvers CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX jamkit_warnings)

@@ -28,5 +28,7 @@ Runner add_report(CLI::App& app, const GlobalOptions& g);
 Runner add_bench(CLI::App& app, const GlobalOptions& g);
 Runner add_info(CLI::App& app, const GlobalOptions& g);
 Runner add_study(CLI::App& app, const GlobalOptions& g);
+Runner add_export(CLI::App& app, const GlobalOptions& g);
+Runner add_import(CLI::App& app, const GlobalOptions& g);
 
 }  // namespace jamkit::apps

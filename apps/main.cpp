@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
   add(apps::add_bench);
   add(apps::add_info);
   add(apps::add_study);
+  add(apps::add_export);
+  add(apps::add_import);
 
   try {
     app.parse(argc, argv);

@@ -9,15 +9,18 @@ packages=(
   libopenblas0-openmp
   catch2 libcli11-dev libtomlplusplus-dev libfmt-dev nlohmann-json3-dev
   python3 python3-numpy python3-h5py python3-matplotlib
+  lammps openmpi-bin
 )
 # libopenblas0-openmp: an optimized BLAS under CHOLMOD/SPQR/MUMPS (Debian alternatives pick it
 # over the reference BLAS); its OpenMP build runs serially inside our own parallel regions.
-# Optional peers for benchmarks (not needed to build or test): lammps.
+# lammps + openmpi-bin: `jamkit export lammps` runs are tested end to end (docs/lammps.md);
+# the test is skipped only where they are missing.
+# Optional peers for benchmarks (not needed to build or test): hyperfine.
 # Optional for fuzzing (scripts/fuzz.sh; not needed to build or test — the test suite replays the
 # fuzz corpora with the normal compiler): clang-14 and libFuzzer.
 for flag in "$@"; do
   case "$flag" in
-    --with-bench) packages+=(lammps hyperfine) ;;
+    --with-bench) packages+=(hyperfine) ;;
     --with-fuzz) packages+=(clang-14 libfuzzer-14-dev libomp-14-dev) ;;
     *) echo "install-deps: unknown flag $flag (--with-bench, --with-fuzz)" >&2; exit 2 ;;
   esac

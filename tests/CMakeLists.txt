@@ -65,3 +65,14 @@ jamkit_add_tests(jamkit_engine_tests
 jamkit_add_tests(jamkit_apps_tests
   SOURCES apps/test_study_ensemble.cpp apps/test_study_cli.cpp
   LIBS jamkit::cli_support)
+
+# jamkit export/import lammps end to end (docs/lammps.md): its LAMMPS case exits 77 when lmp or
+# mpirun is absent, which CTest reports as skipped.
+add_executable(jamkit_lammps_tests apps/test_lammps_export_cli.cpp $<TARGET_OBJECTS:jamkit_test_main>)
+target_link_libraries(jamkit_lammps_tests PRIVATE Catch2::Catch2 jamkit_warnings jamkit::engine jamkit::core
+  nlohmann_json::nlohmann_json)
+target_include_directories(jamkit_lammps_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(jamkit_lammps_tests PRIVATE ${JAMKIT_TEST_DEFS})
+add_dependencies(jamkit_lammps_tests jamkit)
+catch_discover_tests(jamkit_lammps_tests TEST_SPEC "~[slow]" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
