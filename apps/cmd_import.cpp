@@ -296,6 +296,20 @@ Runner add_import(CLI::App& app, const GlobalOptions& g) {
     fmt::print("import: {} states from LAMMPS {} on {} ranks ({}), max residual {:.2e} (tol {:.0e}) -> {}\n", rows.size(),
                log.version, log.ranks, log.end.empty() ? "not finished" : log.end, worst, scene.protocol.tol,
                o->output);
+    // As generate (README, Exit codes): 3 when a stored state hit max_relax_steps or the run
+    // ended by a guard; the run file is written either way.
+    const std::size_t at_cap =
+        static_cast<std::size_t>(std::count_if(rows.begin(), rows.end(), [](const Row& w) { return w.term != "converged"; }));
+    if (at_cap > 0) {
+      fmt::print(stderr, "jamkit import: {} stored states hit protocol.max_relax_steps = {} before reaching tol\n", at_cap,
+                 scene.protocol.max_relax_steps);
+      return static_cast<int>(core::ExitCode::not_converged);
+    }
+    if (!log.end.empty() && log.end != "target_reached") {
+      fmt::print(stderr, "jamkit import: LAMMPS stopped the protocol with \"{}\" (docs/engine.md, Limits) before the target\n",
+                 log.end);
+      return static_cast<int>(core::ExitCode::not_converged);
+    }
     return 0;
   };
 }

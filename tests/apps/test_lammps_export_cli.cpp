@@ -239,3 +239,14 @@ TEST_CASE("export a scene, run it on LAMMPS with 2 MPI ranks, import every state
   r = test::run_jamkit("import lammps " + out + " -o " + run);
   CHECK(r.exit_code == 2);
 }
+
+TEST_CASE("export and import have --help and refuse other engines", "[cli]") {
+  for (const char* sub : {"export", "import"}) {
+    INFO(sub);
+    auto r = test::run_jamkit(std::string(sub) + " --help");
+    CHECK(r.exit_code == 0);
+    CHECK_THAT(r.output, Catch::Contains("lammps"));
+    r = test::run_jamkit(std::string(sub) + " gromacs x -o y");
+    CHECK(r.exit_code == 2);
+  }
+}
