@@ -10,3 +10,6 @@ target_link_libraries(bench_analyze PRIVATE jamkit::network jamkit_warnings)
 add_executable(bench_rigidity bench_rigidity.cpp)
 target_link_libraries(bench_rigidity PRIVATE jamkit::network jamkit_warnings)
 target_include_directories(bench_rigidity PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+
+add_executable(bench_pebble bench_pebble.cpp)
+target_link_libraries(bench_pebble PRIVATE jamkit::network jamkit_warnings)

@@ -5,6 +5,9 @@ add_library(jamkit_network
   src/histogram.cpp
   src/fits.cpp
   src/rigidity.cpp
+  src/stress.cpp
+  src/clusters.cpp
+  src/scaling.cpp
   src/indeterminacy.cpp
 )
 add_library(jamkit::network ALIAS jamkit_network)

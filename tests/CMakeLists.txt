@@ -41,6 +41,9 @@ jamkit_add_tests(jamkit_network_tests
     network/test_indeterminacy.cpp
     network/test_rigidity_cli.cpp
     network/test_relaxed_state.cpp
+    network/test_stress.cpp
+    network/test_clusters.cpp
+    network/test_scaling.cpp
   LIBS jamkit::network jamkit::cli_support)
 
 jamkit_add_tests(jamkit_solvers_tests

@@ -221,6 +221,7 @@ AnalysisReport analyze(const ForceNetwork& net, const AnalysisOptions& opt) {
     }
     r.max_overlap_mismatch = worst;
   }
+  r.stress = stress_fabric(net);
   r.graph_s = seconds_since(t_graph);
 
   // ---- force statistics over the force sample (fn > 0) ----

@@ -25,6 +25,7 @@
 #include "jamkit/network/force_network.hpp"
 #include "jamkit/network/histogram.hpp"
 #include "jamkit/network/rattlers.hpp"
+#include "jamkit/network/stress.hpp"
 
 namespace jamkit::network {
 
@@ -78,6 +79,9 @@ struct AnalysisReport {
   double mean_overlap = core::kNaN;           // <xi_n> over the force sample  [rbar]
   double packing_fraction = core::kNaN;
   double max_overlap_mismatch = core::kNaN;   // max |xi stored - (r_i + r_j - |d_ij|)|, min. image
+
+  // Stress tensor, pressure, fabric (stress.hpp; docs/analysis.md, "Stress and fabric").
+  StressFabric stress;
 
   // Forces (population moments over the force sample; f~n = fn/<fn>, f~t = |ft|/<|ft|>).
   double mean_fn = core::kNaN;                // <fn>    [kn rbar]

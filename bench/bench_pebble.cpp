@@ -1,0 +1,72 @@
+// Cost of the pebble game and the rigid-cluster decomposition (network::PebbleGame) on periodic
+// triangular lattices of n x n vertices, bonds kept with probability `keep` (seeded), so that
+// the mean coordination is 6 keep: a jammed packing's network has z ~ 4 (frictionless) or
+// ~ 3.1-3.5 (frictional). Bonds through the boundary carry their image shift.
+//
+//   bench_pebble [n keep k single seed shuffle]   (defaults: 316 0.7 2 0 1 0)
+// k = 2: one bond per kept lattice edge (frictionless); k = 3: a double bond (a non-sliding
+// frictional contact), or a single one with probability `single` (a fully mobilized contact).
+// Prints one line: N, bonds, independent, clusters, largest fraction, seconds of game and
+// clusters, pebble searches and search steps (counts, not noisy).
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <array>
+#include <utility>
+#include <vector>
+
+#include "jamkit/network/clusters.hpp"
+
+int main(int argc, char** argv) {
+  const int n = argc > 1 ? std::atoi(argv[1]) : 316;
+  const double keep = argc > 2 ? std::atof(argv[2]) : 0.7;
+  const int k = argc > 3 ? std::atoi(argv[3]) : 2;
+  const double single = argc > 4 ? std::atof(argv[4]) : 0.0;
+  const bool shuffle = argc > 6 && std::atoi(argv[6]) != 0;
+  std::uint64_t s = argc > 5 ? std::strtoull(argv[5], nullptr, 10) : 1;
+  const auto uniform = [&s] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(s >> 11) * 0x1.0p-53;
+  };
+  if (n < 3 || n % 2 || k < 2 || k > 3) {
+    std::fprintf(stderr, "bench_pebble: n even >= 4, k = 2 or 3\n");
+    return 2;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  jamkit::network::PebbleGame game(static_cast<std::int64_t>(n) * n, k);
+  std::vector<std::array<int, 4>> list;
+  // Vertex (i, j) = j n + i; rows alternate the offset, so neighbours depend on the parity of j.
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int up_l = j % 2 == 0 ? i - 1 : i, up_r = j % 2 == 0 ? i : i + 1;
+      const int nb[3][2] = {{i + 1, j}, {up_l, j + 1}, {up_r, j + 1}};
+      for (const auto& q : nb) {
+        if (uniform() >= keep) continue;
+        const int qi = (q[0] + n) % n, qj = q[1] % n;
+        const int gx = q[0] < 0 ? -1 : q[0] >= n ? 1 : 0, gy = q[1] >= n ? 1 : 0;
+        const int copies = k == 3 && uniform() >= single ? 2 : 1;
+        for (int c = 0; c < copies; ++c) list.push_back({j * n + i, qj * n + qi, gx, gy});
+      }
+    }
+  if (shuffle)  // Fisher-Yates, seeded
+    for (std::size_t q = list.size(); q > 1; --q) std::swap(list[q - 1], list[static_cast<std::size_t>(uniform() * static_cast<double>(q))]);
+  const auto t_game = std::chrono::steady_clock::now();
+  for (const auto& b : list) game.add_bond(b[0], b[1], b[2], b[3]);
+  const auto bonds = static_cast<std::int64_t>(list.size());
+  const double game_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_game).count();
+  (void)t0;
+  const auto t1 = std::chrono::steady_clock::now();
+  const auto label = game.clusters();
+  const double clusters_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  std::int64_t largest = 0;
+  for (std::int64_t c : game.cluster_sizes()) largest = c > largest ? c : largest;
+  std::printf("N %lld k %d bonds %lld independent %lld free %lld clusters %zu largest_fraction %.4f "
+              "game_s %.3f clusters_s %.3f searches %lld steps %lld unbalanced_tight %lld\n",
+              static_cast<long long>(game.n_vertices()), k, static_cast<long long>(bonds),
+              static_cast<long long>(game.independent_bonds()), static_cast<long long>(game.free_pebbles()),
+              game.cluster_sizes().size(), static_cast<double>(largest) / static_cast<double>(game.n_vertices()),
+              game_s, clusters_s, static_cast<long long>(game.pebble_searches()),
+              static_cast<long long>(game.search_steps()), static_cast<long long>(game.unbalanced_tight_events()));
+  return label.size() == static_cast<std::size_t>(bonds) ? 0 : 1;
+}

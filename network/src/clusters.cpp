@@ -1,0 +1,454 @@
+// The pebble game with image shifts, and rigid clusters (docs/rigidity.md, "Rigid clusters:
+// the pebble game"). Counting rule on the periodic box: a set S of bonds is independent when
+// every non-empty subset Y has |Y| <= k |V(Y)| - 3 if Y is balanced (every cycle of Y has zero
+// net image shift: Y unwraps into the plane, where it has 3 rigid motions) and
+// |Y| <= k |V(Y)| - 2 otherwise (only the 2 translations survive on a fixed torus).
+//
+// The game keeps k pebbles per vertex (free degrees of freedom) and orients every independent
+// bond away from the vertex whose pebble covers it. A new bond (a, b):
+//   - 4 pebbles gathered on a and b: no (k,3)-tight set holds both; independent.
+//   - 3 gathered: the vertices the failed search reached form the smallest (k,3)-tight set R
+//     holding a and b. The bond is redundant iff R is balanced and the bond's shift equals the
+//     potential difference of b and a in R (then R + bond is a balanced set over its count).
+//     Otherwise it is independent and R + bond is rigid and unbalanced.
+//   - 2 or fewer: a and b lie in a (k,2)-tight set, rigid and unbalanced; redundant.
+// Every such R is rigid afterwards and stays so when bonds are added; its vertices are labelled
+// with it (`block_`), so later bonds inside a known rigid set are decided without a search.
+#include "jamkit/network/clusters.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "jamkit/core/random.hpp"
+#include "jamkit/core/timer.hpp"
+
+namespace jamkit::network {
+
+PebbleGame::PebbleGame(std::int64_t n_vertices, int pebbles_per_vertex, int balanced_trivial)
+    : n_(n_vertices), k_(pebbles_per_vertex), l_(balanced_trivial) {
+  if (n_vertices < 0 || pebbles_per_vertex < 2 || pebbles_per_vertex > 3 || balanced_trivial < 2 || balanced_trivial > 3)
+    throw std::invalid_argument("PebbleGame: n >= 0, 2 or 3 pebbles per vertex, 2 or 3 trivial motions");
+  const auto n = static_cast<std::size_t>(n_);
+  peb_.assign(n, static_cast<std::uint8_t>(k_));
+  out_.assign(n * static_cast<std::size_t>(k_), -1);
+  vis_.assign(n, 0);
+  parent_.assign(n, -1);
+  block_.assign(n, -1);
+  pot_.assign(n, Gain{0, 0});
+}
+
+std::int64_t PebbleGame::free_pebbles() const { return k_ * n_ - independent_; }
+
+void PebbleGame::insert_edge(std::int32_t tail, std::int32_t head, Gain g) {
+  assert(peb_[static_cast<std::size_t>(tail)] > 0);
+  const auto e = static_cast<std::int32_t>(tail_.size());
+  tail_.push_back(tail), head_.push_back(head), gain_.push_back(g);
+  const auto t = static_cast<std::size_t>(tail);
+  out_[t * static_cast<std::size_t>(k_) + static_cast<std::size_t>(k_ - peb_[t])] = e;
+  --peb_[t];
+}
+
+void PebbleGame::reverse(std::int32_t e) {
+  const auto ue = static_cast<std::size_t>(e);
+  const auto a = static_cast<std::size_t>(tail_[ue]), b = static_cast<std::size_t>(head_[ue]);
+  const auto k = static_cast<std::size_t>(k_);
+  // Remove e from a's out-edges (the pebble covering it returns to a) ...
+  const std::size_t deg_a = k - peb_[a];
+  for (std::size_t s = 0; s < deg_a; ++s)
+    if (out_[a * k + s] == e) {
+      out_[a * k + s] = out_[a * k + deg_a - 1];
+      out_[a * k + deg_a - 1] = -1;
+      break;
+    }
+  ++peb_[a];
+  // ... and cover it with one of b's.
+  assert(peb_[b] > 0);
+  out_[b * k + (k - peb_[b])] = e;
+  --peb_[b];
+  std::swap(tail_[ue], head_[ue]);
+  gain_[ue] = Gain{-gain_[ue][0], -gain_[ue][1]};
+}
+
+bool PebbleGame::search(std::int32_t from) {
+  ++searches_;
+  const auto k = static_cast<std::size_t>(k_);
+  stack_.clear();
+  stack_.push_back(from);
+  while (!stack_.empty()) {
+    const auto x = static_cast<std::size_t>(stack_.back());
+    stack_.pop_back();
+    const std::size_t deg = k - peb_[x];
+    for (std::size_t s = 0; s < deg; ++s) {
+      const std::int32_t e = out_[x * k + s];
+      const auto y = static_cast<std::size_t>(head_[static_cast<std::size_t>(e)]);
+      if (vis_[y] == stamp_ || (cstat_.size() == vis_.size() && cstat_[y] == cstamp_ && crigid_[y])) continue;
+      ++steps_;
+      vis_[y] = stamp_;
+      parent_[y] = e;
+      visited_.push_back(static_cast<std::int32_t>(y));
+      if (peb_[y] > 0) {
+        // Bring the pebble to `from`: reverse the path, last edge first.
+        std::size_t z = y;
+        while (z != static_cast<std::size_t>(from)) {
+          const std::int32_t pe = parent_[z];
+          const auto t = static_cast<std::size_t>(tail_[static_cast<std::size_t>(pe)]);
+          reverse(pe);
+          z = t;
+        }
+        return true;
+      }
+      stack_.push_back(static_cast<std::int32_t>(y));
+    }
+  }
+  return false;
+}
+
+bool PebbleGame::gather(std::int32_t u, std::int32_t v, int target) {
+  const auto uu = static_cast<std::size_t>(u), uv = static_cast<std::size_t>(v);
+  while (peb_[uu] + peb_[uv] < target) {
+    ++stamp_;
+    vis_[uu] = vis_[uv] = stamp_;
+    visited_.clear();
+    if (peb_[uu] < k_ && search(u)) continue;
+    if (peb_[uv] < k_ && search(v)) continue;
+    return false;  // vis_ == stamp_ marks the reach set of u and v
+  }
+  return true;
+}
+
+bool PebbleGame::balanced(const std::vector<std::int32_t>& set, std::int32_t root) {
+  // The set is closed under the pebble graph's out-edges (a failed search's reach): its edges
+  // are the out-edges of its vertices. Undirected local adjacency, then a BFS of potentials.
+  const auto k = static_cast<std::size_t>(k_);
+  const std::size_t m = set.size();
+  if (local_.size() != vis_.size()) local_.assign(vis_.size(), -1);
+  for (std::size_t q = 0; q < m; ++q) local_[static_cast<std::size_t>(set[q])] = static_cast<std::int32_t>(q);
+  std::vector<std::int32_t> start(m + 1, 0);
+  for (std::int32_t x : set) {
+    const auto ux = static_cast<std::size_t>(x);
+    for (std::size_t s = 0; s < k - peb_[ux]; ++s) {
+      const auto y = static_cast<std::size_t>(head_[static_cast<std::size_t>(out_[ux * k + s])]);
+      ++start[static_cast<std::size_t>(local_[ux]) + 1];
+      ++start[static_cast<std::size_t>(local_[y]) + 1];
+    }
+  }
+  for (std::size_t q = 0; q < m; ++q) start[q + 1] += start[q];
+  std::vector<std::int32_t> nb(static_cast<std::size_t>(start[m]));
+  std::vector<Gain> ng(nb.size());
+  std::vector<std::int32_t> fill(start.begin(), start.end() - 1);
+  for (std::int32_t x : set) {
+    const auto ux = static_cast<std::size_t>(x);
+    for (std::size_t s = 0; s < k - peb_[ux]; ++s) {
+      const auto e = static_cast<std::size_t>(out_[ux * k + s]);
+      const std::int32_t lx = local_[ux], ly = local_[static_cast<std::size_t>(head_[e])];
+      const Gain g = gain_[e];
+      nb[static_cast<std::size_t>(fill[static_cast<std::size_t>(lx)]++)] = ly;
+      ng[static_cast<std::size_t>(fill[static_cast<std::size_t>(lx)] - 1)] = g;
+      nb[static_cast<std::size_t>(fill[static_cast<std::size_t>(ly)]++)] = lx;
+      ng[static_cast<std::size_t>(fill[static_cast<std::size_t>(ly)] - 1)] = Gain{-g[0], -g[1]};
+    }
+  }
+  std::vector<char> seen(m, 0);
+  std::vector<std::int32_t> queue{local_[static_cast<std::size_t>(root)]};
+  seen[static_cast<std::size_t>(queue[0])] = 1;
+  pot_[static_cast<std::size_t>(root)] = Gain{0, 0};
+  bool ok = true;
+  for (std::size_t h = 0; h < queue.size() && ok; ++h) {
+    const auto lx = static_cast<std::size_t>(queue[h]);
+    const Gain px = pot_[static_cast<std::size_t>(set[lx])];
+    for (auto q = static_cast<std::size_t>(start[lx]); q < static_cast<std::size_t>(start[lx + 1]); ++q) {
+      const auto ly = static_cast<std::size_t>(nb[q]);
+      const Gain want{px[0] + ng[q][0], px[1] + ng[q][1]};
+      Gain& py = pot_[static_cast<std::size_t>(set[ly])];
+      if (!seen[ly]) {
+        seen[ly] = 1, py = want;
+        queue.push_back(static_cast<std::int32_t>(ly));
+      } else if (py != want) {
+        ok = false;
+        break;
+      }
+    }
+  }
+  for (std::int32_t x : set) local_[static_cast<std::size_t>(x)] = -1;
+  return ok;
+}
+
+void PebbleGame::new_block(const std::vector<std::int32_t>& set, bool is_balanced) {
+  const auto id = static_cast<std::int32_t>(block_balanced_.size());
+  block_balanced_.push_back(is_balanced ? 1 : 0);
+  for (std::int32_t x : set) block_[static_cast<std::size_t>(x)] = id;
+}
+
+bool PebbleGame::add_bond(std::int32_t a, std::int32_t b, std::int32_t gx, std::int32_t gy) {
+  if (a < 0 || b < 0 || a >= n_ || b >= n_) throw std::out_of_range("PebbleGame::add_bond: vertex out of range");
+  const Gain g{gx, gy};
+  bond_a_.push_back(a), bond_b_.push_back(b), bond_gain_.push_back(g);
+  if (a == b) return false;  // a bond to the vertex's own image constrains nothing on the torus
+  const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
+  // Inside a known rigid set: redundant when that set is unbalanced, or balanced and the bond
+  // agrees with its potentials (an inconsistent bond may still be independent: searched).
+  if (block_[ua] >= 0 && block_[ua] == block_[ub]) {
+    if (!block_balanced_[static_cast<std::size_t>(block_[ua])]) return false;
+    const Gain d{pot_[ub][0] - pot_[ua][0], pot_[ub][1] - pot_[ua][1]};
+    if (d == g) return false;
+  }
+  const auto accept = [&] {
+    if (peb_[ua] > 0) insert_edge(a, b, g);
+    else insert_edge(b, a, Gain{-g[0], -g[1]});
+    ++independent_;
+    return true;
+  };
+  if (gather(a, b, l_ + 1)) return accept();
+  const int have = peb_[ua] + peb_[ub];
+  std::vector<std::int32_t> reach{a, b};
+  reach.insert(reach.end(), visited_.begin(), visited_.end());
+  if (have < l_ || l_ == 2) {  // a (k,2)-tight set holds a and b: rigid
+    new_block(reach, false);
+    return false;
+  }
+  // reach is the smallest (k,3)-tight set holding a and b.
+  if (balanced(reach, a)) {
+    const Gain d{pot_[ub][0] - pot_[ua][0], pot_[ub][1] - pot_[ua][1]};
+    if (d == g) {
+      new_block(reach, true);
+      return false;
+    }
+  }
+  accept();
+  new_block(reach, false);  // reach + bond: k|V| - 2 bonds, unbalanced, rigid
+  return true;
+}
+
+std::vector<std::int64_t> PebbleGame::clusters() {
+  const auto n = static_cast<std::size_t>(n_);
+  const std::size_t nb = bond_a_.size();
+  cluster_sizes_.clear();
+  // Undirected adjacency of every bond (independent and redundant).
+  std::vector<std::int64_t> start(n + 1, 0);
+  for (std::size_t e = 0; e < nb; ++e) ++start[static_cast<std::size_t>(bond_a_[e]) + 1], ++start[static_cast<std::size_t>(bond_b_[e]) + 1];
+  for (std::size_t q = 0; q < n; ++q) start[q + 1] += start[q];
+  std::vector<std::int32_t> adj(static_cast<std::size_t>(start[n]));
+  {
+    std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t e = 0; e < nb; ++e) {
+      adj[static_cast<std::size_t>(fill[static_cast<std::size_t>(bond_a_[e])]++)] = static_cast<std::int32_t>(e);
+      adj[static_cast<std::size_t>(fill[static_cast<std::size_t>(bond_b_[e])]++)] = static_cast<std::int32_t>(e);
+    }
+  }
+  std::vector<std::int64_t> label(nb, -1);
+  cstat_.assign(n, 0);
+  crigid_.assign(n, 0);
+  cstamp_ = 0;
+  std::vector<Gain> cpot(n, Gain{0, 0});
+  std::vector<std::uint32_t> vw(n, 0);  // stamp: vertices of the current failed search's reach
+  std::uint32_t vw_stamp = 0;
+  std::vector<std::int32_t> members, queue, bfs;
+  const auto other = [&](std::size_t e, std::int32_t x) { return bond_a_[e] == x ? bond_b_[e] : bond_a_[e]; };
+  // Shift of bond e seen from x (towards its other end).
+  const auto gain_from = [&](std::size_t e, std::int32_t x) {
+    return bond_a_[e] == x ? bond_gain_[e] : Gain{-bond_gain_[e][0], -bond_gain_[e][1]};
+  };
+  std::int64_t next_id = 0;
+  for (std::size_t e0 = 0; e0 < nb; ++e0) {
+    if (label[e0] >= 0) continue;
+    const std::int32_t u = bond_a_[e0], v = bond_b_[e0];
+    if (u == v) {
+      label[e0] = next_id++;
+      cluster_sizes_.push_back(1);
+      continue;
+    }
+    const auto uu = static_cast<std::size_t>(u), uv = static_cast<std::size_t>(v);
+    ++cstamp_;  // a new cluster: nothing blocks the searches until its vertices are marked
+    gather(u, v, l_);  // pinned: 3, or 2 inside a (k,2)-tight set
+    const int have = peb_[uu] + peb_[uv];
+    // With 3 pinned the cluster is the union of the balanced tight sets holding the bond; with 2,
+    // the (k,2)-tight set holding it (rigid, unbalanced: no potentials needed).
+    const bool need_balance = l_ == 3 && have >= 3;
+    const auto mark = [&](std::int32_t x) {
+      cstat_[static_cast<std::size_t>(x)] = cstamp_, crigid_[static_cast<std::size_t>(x)] = 1;
+      members.push_back(x), queue.push_back(x);
+    };
+    members.clear(), queue.clear();
+    cpot[uu] = Gain{0, 0};
+    cpot[uv] = bond_gain_[e0];
+    mark(u), mark(v);
+    const auto in_members = [&](std::int32_t y) {
+      return cstat_[static_cast<std::size_t>(y)] == cstamp_ && crigid_[static_cast<std::size_t>(y)];
+    };
+    // Grow over the bonds: a neighbour w is rigid with (u, v) iff no pebble can be brought to it
+    // while u and v keep theirs; the failed search's reach V_w is the smallest tight set with
+    // the cluster and w. With 3 pinned it joins only if the cluster plus V_w stays balanced
+    // (potentials extended from w's bond into the cluster, every bond among them checked);
+    // searches skip the cluster's vertices (no pebble can be reached through them).
+    for (std::size_t h = 0; h < queue.size(); ++h) {
+      const std::int32_t x = queue[h];
+      for (auto s = start[static_cast<std::size_t>(x)]; s < start[static_cast<std::size_t>(x) + 1]; ++s) {
+        const auto ex = static_cast<std::size_t>(adj[static_cast<std::size_t>(s)]);
+        const std::int32_t y = other(ex, x);
+        const auto uy = static_cast<std::size_t>(y);
+        if (cstat_[uy] == cstamp_) continue;
+        ++stamp_;
+        vis_[uu] = vis_[uv] = vis_[uy] = stamp_;
+        visited_.clear();
+        if (peb_[uy] > 0 || search(y)) {
+          cstat_[uy] = cstamp_, crigid_[uy] = 0;  // floppy with respect to (u, v)
+          continue;
+        }
+        bool joins = true;
+        if (need_balance) {
+          ++vw_stamp;
+          vw[uy] = vw_stamp;
+          for (std::int32_t w : visited_)
+            if (!in_members(w)) vw[static_cast<std::size_t>(w)] = vw_stamp;
+          const Gain gx = gain_from(ex, x);
+          cpot[uy] = Gain{cpot[static_cast<std::size_t>(x)][0] + gx[0], cpot[static_cast<std::size_t>(x)][1] + gx[1]};
+          bfs.assign(1, y);
+          // vw == vw_stamp: in V_w; cstat_ == cstamp_ with crigid_ 2: given a potential (placed).
+          crigid_[uy] = 2, cstat_[uy] = cstamp_;
+          for (std::size_t q = 0; q < bfs.size() && joins; ++q) {
+            const std::int32_t z = bfs[q];
+            const Gain pz = cpot[static_cast<std::size_t>(z)];
+            for (auto t = start[static_cast<std::size_t>(z)]; t < start[static_cast<std::size_t>(z) + 1]; ++t) {
+              const auto ez = static_cast<std::size_t>(adj[static_cast<std::size_t>(t)]);
+              const std::int32_t w = other(ez, z);
+              const auto uw = static_cast<std::size_t>(w);
+              const Gain gz = gain_from(ez, z);
+              const Gain want{pz[0] + gz[0], pz[1] + gz[1]};
+              const bool placed_w = cstat_[uw] == cstamp_ && crigid_[uw] != 0;  // member or placed
+              if (placed_w) {
+                if (cpot[uw] != want) {
+                  joins = false;
+                  break;
+                }
+              } else if (vw[uw] == vw_stamp && w != y) {
+                cpot[uw] = want;
+                cstat_[uw] = cstamp_, crigid_[uw] = 2;
+                bfs.push_back(w);
+              }
+            }
+          }
+          // Placed vertices: members when the set joins, unclassified otherwise (y floppy).
+          for (std::int32_t z : bfs) {
+            const auto uz = static_cast<std::size_t>(z);
+            if (joins) crigid_[uz] = 1;
+            else cstat_[uz] = 0, crigid_[uz] = 0;
+          }
+          if (!joins) {  // the tight set with w winds around the box: w is not rigid with (u, v)
+            ++unbalanced_tight_;
+            cstat_[uy] = cstamp_, crigid_[uy] = 0;
+            continue;
+          }
+          for (std::int32_t z : bfs) members.push_back(z), queue.push_back(z);
+          continue;
+        }
+        mark(y);
+        for (std::int32_t w : visited_)
+          if (!in_members(w)) mark(w);
+      }
+    }
+    const std::int64_t id = next_id++;
+    for (std::int32_t x : members)
+      for (auto s = start[static_cast<std::size_t>(x)]; s < start[static_cast<std::size_t>(x) + 1]; ++s) {
+        const auto e = static_cast<std::size_t>(adj[static_cast<std::size_t>(s)]);
+        if (label[e] < 0 && in_members(other(e, x))) label[e] = id;
+      }
+    label[e0] = id;
+    cluster_sizes_.push_back(static_cast<std::int64_t>(members.size()));
+  }
+  cstat_.clear(), crigid_.clear();  // searches outside clusters() block nothing
+  return label;
+}
+
+const char* to_string(ClusterVariant v) {
+  return v == ClusterVariant::frictional ? "frictional" : "frictionless";
+}
+
+ClusterReport rigid_clusters(const ForceNetwork& net, const ClusterOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const core::Packing& p = net.p();
+  ClusterReport r;
+  const bool frictional = net.frictional && !opt.frictionless;
+  r.variant = to_string(frictional ? ClusterVariant::frictional : ClusterVariant::frictionless);
+  r.dof_per_particle = frictional ? 3 : 2;
+  r.n_particles = net.n_particles;
+  r.n_nonrattlers = net.n_nonrattlers;
+  r.n_contacts = net.n_contacts;
+  r.n_mobilized = frictional ? net.n_mobilized : 0;
+  const std::size_t n = p.size();
+  std::vector<std::int32_t> vertex(n, -1), particle;
+  for (std::size_t k = 0; k < n; ++k)
+    if (!net.rattlers.is_rattler[k]) {
+      vertex[k] = static_cast<std::int32_t>(particle.size());
+      particle.push_back(static_cast<std::int32_t>(k));
+    }
+  PebbleGame game(static_cast<std::int64_t>(particle.size()), r.dof_per_particle,
+                  frictional && !opt.rotation_trivial ? 2 : 3);
+  std::vector<std::size_t> bond_contact;
+  bond_contact.reserve(net.contacts.size() * 2);
+  // The counts and clusters do not depend on the order of the bonds (a matroid's rank, its
+  // unique rigid components), but the cost does: in contact order a rigid region grows as a
+  // front whose few free pebbles every new bond must fetch across it. A seeded shuffle keeps
+  // pebbles local (3x fewer search steps at N = 1e4, docs/benchmarks.md) and the result fixed.
+  std::vector<std::size_t> order(net.contacts.begin(), net.contacts.end());
+  core::SplitMix64 rng{0x5eed};
+  for (std::size_t q = order.size(); q > 1; --q) std::swap(order[q - 1], order[rng.bounded(q)]);
+  for (std::size_t c : order) {
+    const auto& ct = p.contacts[c];
+    const auto i = static_cast<std::size_t>(ct.i), j = static_cast<std::size_t>(ct.j);
+    const double rx = p.x[j] - p.x[i], ry = p.y[j] - p.y[i];
+    const core::Vec2 d = p.box.minimum_image(rx, ry);
+    // d = (x_j + g L) - x_i: the bond goes to j's image shifted by g box lengths.
+    const auto gx = static_cast<std::int32_t>(std::lround((d.x - rx) / p.box.lx));
+    const auto gy = static_cast<std::int32_t>(std::lround((d.y - ry) / p.box.ly));
+    const int bonds = frictional && !net.mobilized[c] ? 2 : 1;
+    for (int b = 0; b < bonds; ++b) {
+      game.add_bond(vertex[i], vertex[j], gx, gy);
+      bond_contact.push_back(c);
+    }
+  }
+  r.game_s = core::seconds_since(t0);
+  const auto t1 = std::chrono::steady_clock::now();
+  r.bonds = static_cast<std::int64_t>(bond_contact.size());
+  r.independent_bonds = game.independent_bonds();
+  r.redundant_bonds = game.redundant_bonds();
+  r.floppy_modes_total = game.free_pebbles();
+  r.trivial_modes = particle.empty() || bond_contact.empty() ? 0 : 2;
+  r.floppy_modes = r.floppy_modes_total - r.trivial_modes;
+  const std::vector<std::int64_t> label = game.clusters();
+  r.cluster_size = game.cluster_sizes();
+  r.unbalanced_tight_events = game.unbalanced_tight_events();
+  r.pebble_searches = game.pebble_searches();
+  r.search_steps = game.search_steps();
+  r.contact_cluster.assign(p.contacts.size(), -1);
+  for (std::size_t b = 0; b < bond_contact.size(); ++b)
+    if (r.contact_cluster[bond_contact[b]] < 0) r.contact_cluster[bond_contact[b]] = label[b];
+  r.n_clusters = static_cast<std::int64_t>(r.cluster_size.size());
+  r.n_nontrivial_clusters = 0;
+  r.largest_size = 0;
+  for (std::int64_t s : r.cluster_size) {
+    if (s >= 3) ++r.n_nontrivial_clusters;
+    r.largest_size = std::max(r.largest_size, s);
+    if (static_cast<std::size_t>(s) >= r.size_histogram.size()) r.size_histogram.resize(static_cast<std::size_t>(s) + 1, 0);
+    ++r.size_histogram[static_cast<std::size_t>(s)];
+  }
+  if (r.n_particles > 0) r.largest_fraction = static_cast<double>(r.largest_size) / static_cast<double>(r.n_particles);
+  r.particle_cluster.assign(n, -1);
+  for (std::size_t c = 0; c < p.contacts.size(); ++c) {
+    const std::int64_t id = r.contact_cluster[c];
+    if (id < 0) continue;
+    for (std::int32_t q : {p.contacts[c].i, p.contacts[c].j}) {
+      std::int64_t& pc = r.particle_cluster[static_cast<std::size_t>(q)];
+      if (pc < 0 || r.cluster_size[static_cast<std::size_t>(id)] > r.cluster_size[static_cast<std::size_t>(pc)] ||
+          (r.cluster_size[static_cast<std::size_t>(id)] == r.cluster_size[static_cast<std::size_t>(pc)] && id < pc))
+        pc = id;
+    }
+  }
+  r.clusters_s = core::seconds_since(t1);
+  r.total_s = core::seconds_since(t0);
+  return r;
+}
+
+}  // namespace jamkit::network
