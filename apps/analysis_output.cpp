@@ -149,6 +149,7 @@ ordered_json state_json(const network::AnalysisReport& r, const std::string& sou
   j["mean_eta"] = num(r.mean_eta);
   j["n_eta_above_one"] = count(r.n_eta_above_one);
   j["max_overlap_mismatch"] = num(r.max_overlap_mismatch);
+  add_stress_json(j, r.stress);
   if (info != nullptr) {
     // The generating run's record: its <xi_n> may differ from mean_overlap above when its
     // contact list holds pairs without force.
@@ -165,6 +166,15 @@ ordered_json state_json(const network::AnalysisReport& r, const std::string& sou
   j["seconds"] = {{"graph", num(r.graph_s)}, {"stats", num(r.stats_s)},
                   {"histograms", num(r.hist_s)}, {"fits", num(r.fit_s)}, {"total", num(r.total_s)}};
   return j;
+}
+
+void add_stress_json(ordered_json& j, const network::StressFabric& s) {
+  j["stress"] = {{"xx", num(s.xx)}, {"yy", num(s.yy)}, {"xy", num(s.xy)}, {"yx", num(s.yx)}};
+  j["pressure"] = num(s.pressure);
+  j["shear_stress"] = num(s.shear_stress);
+  j["fabric"] = {{"xx", num(s.fabric_xx)}, {"yy", num(s.fabric_yy)}, {"xy", num(s.fabric_xy)}};
+  j["fabric_anisotropy"] = num(s.fabric_anisotropy);
+  j["fabric_angle"] = num(s.fabric_angle);
 }
 
 std::string csv_table(const std::vector<ordered_json>& states) {
@@ -284,6 +294,44 @@ ordered_json rigidity_json(const network::RigidityReport& r) {
   return j;
 }
 
+ordered_json clusters_json(const network::ClusterReport& c, bool per_contact) {
+  ordered_json j;
+  j["variant"] = c.variant;
+  j["n_clusters"] = count(c.n_clusters);
+  j["n_nontrivial_clusters"] = count(c.n_nontrivial_clusters);
+  j["largest_size"] = count(c.largest_size);
+  j["largest_fraction"] = num(c.largest_fraction);
+  j["floppy_modes"] = c.n_clusters >= 0 ? ordered_json(c.floppy_modes) : ordered_json(nullptr);
+  j["floppy_modes_total"] = count(c.floppy_modes_total);
+  j["independent_bonds"] = count(c.independent_bonds);
+  j["redundant_bonds"] = count(c.redundant_bonds);
+  j["bonds"] = count(c.bonds);
+  j["unbalanced_tight_events"] = count(c.unbalanced_tight_events);
+  j["seconds"] = num(c.total_s);
+  if (per_contact) {
+    j["size_histogram"] = c.size_histogram;  // [s]: clusters of s particles
+    j["cluster_size"] = c.cluster_size;
+    j["contact_cluster"] = c.contact_cluster;
+  }
+  return j;
+}
+
+std::string clusters_text(const ordered_json& state) {
+  const auto it = state.find("clusters");
+  if (it == state.end() || !it->is_object()) return "";
+  const ordered_json& c = *it;
+  const auto get = [&](const char* k) {
+    const auto v = c.find(k);
+    if (v == c.end() || v->is_null()) return std::string("n/a");
+    return v->is_number_integer() ? std::to_string(v->get<std::int64_t>()) : fmt::format("{:.4g}", v->get<double>());
+  };
+  return fmt::format("  clusters ({} pebble game): {} clusters ({} of 3+ particles), largest {} particles ({} of N); "
+                     "independent bonds {} of {}, floppy modes {}\n",
+                     c.value("variant", std::string("?")), get("n_clusters"), get("n_nontrivial_clusters"),
+                     get("largest_size"), get("largest_fraction"), get("independent_bonds"), get("bonds"),
+                     get("floppy_modes"));
+}
+
 namespace {
 std::string cell(const ordered_json& j, const char* key, const char* spec) {
   const auto it = j.find(key);
@@ -333,7 +381,8 @@ RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_
                         double mu_override, bool histograms,
                         core::Verbosity verbosity,
                         const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state,
-                        const network::RigidityOptions* rigidity) {
+                        const network::RigidityOptions* rigidity,
+                        const network::ClusterOptions* clusters) {
   RunAnalysis out;
   const std::string scene_text = run.scene_text();
   core::Progress bar("analyze", states.size(), states.size() > 1 ? verbosity : core::Verbosity::quiet);
@@ -347,11 +396,72 @@ RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_
     out.states.push_back(state_json(r, run.path(), static_cast<std::int64_t>(k), &s.info));
     if (rigidity) out.states.back()["rigidity"] = rigidity_json(network::analyze_rigidity(fnet, *rigidity));
     if (histograms) out.groups.merge(histogram_groups(r, histogram_base(static_cast<std::int64_t>(k))));
+    if (clusters) {
+      const network::ClusterReport cr = network::rigid_clusters(fnet, *clusters);
+      out.states.back()["clusters"] = clusters_json(cr);
+      if (histograms) {  // the cluster of every contact, for the report's picture
+        core::NamedArrays& g = out.groups[histogram_base(static_cast<std::int64_t>(k)) + "/clusters"];
+        g.columns["contact_cluster"].assign(cr.contact_cluster.begin(), cr.contact_cluster.end());
+        g.columns["cluster_size"].assign(cr.cluster_size.begin(), cr.cluster_size.end());
+        g.text_attributes["variant"] = cr.variant;
+      }
+    }
     if (on_state) on_state(k, r);
     bar.update(q + 1, fmt::format("state {}", k));
   }
   bar.finish(fmt::format("{} states", states.size()));
   return out;
+}
+
+ordered_json scaling_json(const std::vector<ordered_json>& states) {
+  network::ScalingInput in;
+  const auto value = [](const ordered_json& j, const char* k) {
+    const auto it = j.find(k);
+    return it != j.end() && it->is_number() ? it->get<double>() : core::kNaN;
+  };
+  for (const auto& j : states) {
+    in.phi.push_back(value(j, "packing_fraction"));
+    in.pressure.push_back(value(j, "pressure"));
+    in.delta_z.push_back(value(j, "delta_z"));
+    in.mean_overlap.push_back(value(j, "mean_overlap"));
+  }
+  const network::JammingScaling s = network::fit_jamming_scaling(in);
+  const auto fit = [](const network::PowerLawFit& f) {
+    ordered_json j;
+    j["fitted"] = f.fitted;
+    if (!f.fitted) j["skipped_because"] = f.skipped_because;
+    j["n"] = f.n;
+    j["exponent"] = f.fitted ? num(f.exponent) : ordered_json(nullptr);
+    j["exponent_error"] = f.fitted ? num(f.exponent_error) : ordered_json(nullptr);
+    j["prefactor"] = f.fitted ? num(f.prefactor) : ordered_json(nullptr);
+    j["log_prefactor_error"] = f.fitted ? num(f.log_prefactor_error) : ordered_json(nullptr);
+    j["rms_log_residual"] = f.fitted ? num(f.rms_log_residual) : ordered_json(nullptr);
+    return j;
+  };
+  ordered_json j;
+  j["n_states"] = s.n_states;
+  j["phi_J"] = s.pressure.fitted ? num(s.phi_j) : ordered_json(nullptr);
+  j["phi_J_error"] = s.pressure.fitted ? num(s.phi_j_error) : ordered_json(nullptr);
+  j["pressure"] = fit(s.pressure);
+  j["delta_z"] = s.pressure.fitted ? fit(s.delta_z) : fit(network::PowerLawFit{false, "no phi_J", 0});
+  j["pressure_vs_overlap"] = fit(s.pressure_vs_overlap);
+  j["delta_z_vs_overlap"] = fit(s.delta_z_vs_overlap);
+  return j;
+}
+
+std::string scaling_text(const ordered_json& s) {
+  const auto v = [](const ordered_json& j, const char* k, const char* spec) {
+    const auto it = j.find(k);
+    return it == j.end() || it->is_null() ? std::string("n/a") : fmt::format(fmt::runtime(spec), it->get<double>());
+  };
+  const auto fit = [&](const char* name) {
+    const ordered_json& f = s.at(name);
+    return fmt::format("{} +- {}", v(f, "exponent", "{:.3f}"), v(f, "exponent_error", "{:.3f}"));
+  };
+  return fmt::format("scaling: phi_J = {} +- {}; p ~ (phi - phi_J)^{}, delta_z ~ (phi - phi_J)^{}\n"
+                     "         p ~ <xi_n>^{}, delta_z ~ <xi_n>^{}\n",
+                     v(s, "phi_J", "{:.6f}"), v(s, "phi_J_error", "{:.2e}"), fit("pressure"), fit("delta_z"),
+                     fit("pressure_vs_overlap"), fit("delta_z_vs_overlap"));
 }
 
 ordered_json run_json(const std::string& source, const std::vector<ordered_json>& states) {

@@ -20,7 +20,9 @@
 #include "jamkit/core/progress.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/network/analysis.hpp"
+#include "jamkit/network/clusters.hpp"
 #include "jamkit/network/rigidity.hpp"
+#include "jamkit/network/scaling.hpp"
 
 namespace jamkit::apps {
 
@@ -45,6 +47,11 @@ network::NetworkOptions network_options(const network::NetworkOptions& base, dou
 nlohmann::ordered_json state_json(const network::AnalysisReport& r, const std::string& source,
                                   std::int64_t state, const core::StateInfo* info = nullptr);
 
+// The stress and fabric keys of a state (docs/analysis-output.md): "stress" {xx, yy, xy, yx},
+// "pressure", "shear_stress", "fabric" {xx, yy, xy}, "fabric_anisotropy", "fabric_angle"
+// (NaN -> null). state_json calls it; self-contained so other JSON builders can reuse it.
+void add_stress_json(nlohmann::ordered_json& j, const network::StressFabric& s);
+
 // One CSV row per object: columns are the union of scalar keys in first-seen order, nested
 // objects flattened as `a.b`, null -> NaN, strings quoted when needed. Header line first.
 std::string csv_table(const std::vector<nlohmann::ordered_json>& states);
@@ -61,6 +68,15 @@ nlohmann::ordered_json rigidity_json(const network::RigidityReport& r);
 // One line of it for the terminal ("" when the state JSON has no "rigidity").
 std::string rigidity_text(const nlohmann::ordered_json& state);
 
+// A state's rigid clusters (network::rigid_clusters; docs/rigidity.md, "Rigid clusters") as the
+// object stored under "clusters": variant, n_clusters, n_nontrivial_clusters, largest_size,
+// largest_fraction, floppy_modes, floppy_modes_total, independent_bonds, redundant_bonds, bonds,
+// unbalanced_tight_events, seconds; with `per_contact` also the arrays contact_cluster (per
+// stored contact, -1 outside the network), cluster_size and size_histogram. Self-contained.
+nlohmann::ordered_json clusters_json(const network::ClusterReport& c, bool per_contact = false);
+// One line of it for the terminal ("" when the state JSON has no "clusters").
+std::string clusters_text(const nlohmann::ordered_json& state);
+
 // Groups to write with core::write_named_arrays(path, groups): `base` itself (attributes only;
 // writing it first replaces any older analysis of the state), then base/hist_fn_lin, ...,
 // base/scatter. Histograms that are undefined for the state (f~t without tangential force,
@@ -73,7 +89,8 @@ std::map<std::string, core::NamedArrays> histogram_groups(const network::Analysi
 // of it (fits included when opt.fits), its JSON object (state_json) and, with `histograms`, its
 // histogram groups. `on_state` (optional) sees each report as it is made (for terminal
 // summaries). With `rigidity` (not null), each state also gets network::analyze_rigidity of the
-// same network, stored under "rigidity" (rigidity_json).
+// same network, stored under "rigidity" (rigidity_json); with `clusters` (not null), its rigid
+// clusters by the pebble game, under "clusters" (clusters_json).
 struct RunAnalysis {
   std::vector<nlohmann::ordered_json> states;
   std::map<std::string, core::NamedArrays> groups;
@@ -83,7 +100,17 @@ RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_
                         double mu_override, bool histograms,
                         core::Verbosity verbosity,
                         const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state = {},
-                        const network::RigidityOptions* rigidity = nullptr);
+                        const network::RigidityOptions* rigidity = nullptr,
+                        const network::ClusterOptions* clusters = nullptr);
+
+// Jamming scaling over the states (network::fit_jamming_scaling of their packing_fraction,
+// pressure, delta_z, mean_overlap; docs/analysis.md, "Jamming scaling"): the object stored as
+// "scaling" beside "states" in the --all JSON: n_states, phi_J, phi_J_error, and the fits
+// pressure, delta_z (against phi - phi_J), pressure_vs_overlap, delta_z_vs_overlap, each
+// {fitted, n, exponent, exponent_error, prefactor, log_prefactor_error, rms_log_residual}.
+nlohmann::ordered_json scaling_json(const std::vector<nlohmann::ordered_json>& states);
+// Two lines of it for the terminal.
+std::string scaling_text(const nlohmann::ordered_json& scaling);
 
 // The --all JSON document: {"source": source, "states": [...]}.
 nlohmann::ordered_json run_json(const std::string& source, const std::vector<nlohmann::ordered_json>& states);

@@ -29,6 +29,7 @@ struct AnalyzeArgs {
   std::string json, csv, hist;
   bool no_hist = false;
   bool rigidity = false;  // also the equilibrium matrix's rank and indeterminacy per state
+  bool clusters = false;  // also the rigid clusters by the pebble game per state
   network::NetworkOptions net;  // rattler rule, mobilization threshold (mu: --mu or the state's)
   network::AnalysisOptions opt;
 };
@@ -87,6 +88,7 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
     const auto r = network::analyze(net, a.opt);
     auto j = state_json(r, source, -1);
     if (a.rigidity) j["rigidity"] = rigidity_json(network::analyze_rigidity(net, network::RigidityOptions{}));
+    if (a.clusters) j["clusters"] = clusters_json(network::rigid_clusters(net, network::ClusterOptions{}));
     j["lammps_atoms"] = a.in.lammps_atoms;
     j["lammps_timestep"] = imp.timestep;
     j["lammps_contact_columns"] = columns.to_string();
@@ -94,6 +96,7 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
     j["lammps_max_dist_mismatch"] = std::isfinite(imp.max_dist_mismatch) ? nlohmann::ordered_json(imp.max_dist_mismatch) : nlohmann::ordered_json(nullptr);
     if (!quiet) fmt::print("{}", summary_text(r, fmt::format("{} (LAMMPS, timestep {})", source, imp.timestep), verbose));
     if (!quiet && a.rigidity) fmt::print("{}", rigidity_text(j));
+    if (!quiet && a.clusters) fmt::print("{}", clusters_text(j));
     if (!imp.tangential && r.frictional && !quiet)
       fmt::print("  note: the contact layout has no ftx, fty: tangential forces taken as 0\n");
     objects.push_back(std::move(j));
@@ -110,20 +113,23 @@ int run_analyze(const AnalyzeArgs& a, const GlobalOptions& g) {
       states.push_back(k);  // read_state names the valid range when k is out of it
     }
     const network::RigidityOptions rigidity;  // of the same network as the analysis (analyze_run)
+    const network::ClusterOptions cluster_options;
     auto res = analyze_run(reader, states, a.net, a.opt, a.in.mu, write_hist, g.verbosity(),
                            [&](std::size_t k, const network::AnalysisReport& r) {
                              if (!quiet && !a.all)
                                fmt::print("{}", summary_text(r, fmt::format("{} state {}", a.in.run, k), verbose));
                            },
-                           a.rigidity ? &rigidity : nullptr);
+                           a.rigidity ? &rigidity : nullptr, a.clusters ? &cluster_options : nullptr);
     objects = std::move(res.states);
     groups = std::move(res.groups);
-    if (!quiet && a.all) fmt::print("{}", table_text(objects));
+    if (!quiet && a.all) fmt::print("{}{}", table_text(objects), scaling_text(scaling_json(objects)));
     if (!quiet && !a.all && a.rigidity) fmt::print("{}", rigidity_text(objects.front()));
+    if (!quiet && !a.all && a.clusters) fmt::print("{}", clusters_text(objects.front()));
   }
 
   if (!a.json.empty()) {
-    const nlohmann::ordered_json out = a.all ? run_json(source, objects) : objects.front();
+    nlohmann::ordered_json out = a.all ? run_json(source, objects) : objects.front();
+    if (a.all) out["scaling"] = scaling_json(objects);  // phi_J and the exponents over the run
     write_text_file(a.json, out.dump(2) + "\n", "--json");
   }
   if (!a.csv.empty()) write_text_file(a.csv, csv_table(objects), "--csv");
@@ -156,6 +162,9 @@ Runner add_analyze(CLI::App& app, const GlobalOptions& g) {
   cmd->add_flag("--no-hist", a->no_hist, "Do not write histograms (the default; overrides --hist)");
   cmd->add_flag("--rigidity", a->rigidity,
                 "Also the equilibrium matrix per state: rank, degree of force indeterminacy, floppy modes (SPQR)");
+  cmd->add_flag("--clusters", a->clusters,
+                "Also the rigid clusters per state (pebble game; frictional: Henkes et al.'s double bonds; "
+                "docs/rigidity.md)");
   cmd->add_option("--mobilized-threshold", a->net.mobilized_threshold, "eta above this is fully mobilized")
       ->check(finite_in(1e-300, 1.0))
       ->capture_default_str();

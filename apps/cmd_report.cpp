@@ -54,6 +54,7 @@ struct ReportOptions {
   bool vtk = false;                  // also write DIR/vtk/ (ParaView)
   bool no_figures = false;           // true: analysis files and VTK only, no python
   bool rigidity = false;             // in-process analysis: also the equilibrium matrix per state
+  bool clusters = false;             // in-process analysis: also the rigid clusters per state (Fig. 8)
   network::BinVariance fit_weights = network::BinVariance::mighell;  // in-process analysis's fits
 };
 
@@ -67,15 +68,18 @@ struct AnalysisFiles {
 // Runs the analysis in-process on every state of `run` (the same code as `jamkit analyze
 // --all`, fits included) and writes files.json, files.csv and the histograms into files.hist.
 void run_analysis_for_report(const core::RunReader& run, const AnalysisFiles& files, bool rigidity,
-                             network::BinVariance fit_weights, const GlobalOptions& g) {
+                             network::BinVariance fit_weights, const GlobalOptions& g, bool clusters = false) {
   std::vector<std::size_t> states(run.n_states());
   for (std::size_t k = 0; k < states.size(); ++k) states[k] = k;
   const network::RigidityOptions ro;
+  const network::ClusterOptions co;
   network::AnalysisOptions opt;
   opt.fit.variance = fit_weights;
   const RunAnalysis res = analyze_run(run, states, network::NetworkOptions{}, opt, core::kNaN, true, g.verbosity(), {},
-                                      rigidity ? &ro : nullptr);
-  write_text_file(files.json, run_json(run.path(), res.states).dump(2) + "\n", "-o");
+                                      rigidity ? &ro : nullptr, clusters ? &co : nullptr);
+  nlohmann::ordered_json doc = run_json(run.path(), res.states);
+  doc["scaling"] = scaling_json(res.states);  // as jamkit analyze --all writes it
+  write_text_file(files.json, doc.dump(2) + "\n", "-o");
   write_text_file(files.csv, csv_table(res.states), "-o");
   // A fresh file, replaced in one rename: no histograms of an older analysis stay behind.
   core::write_named_arrays(files.hist, res.groups, true);
@@ -198,7 +202,7 @@ int run_study_report(const ReportOptions& o, const GlobalOptions& g) {
   if (!fs::is_regular_file(ensemble))
     throw core::InputError(o.run, 0, "run", o.run, "a folder, but not a study's output (no ensemble.json: jamkit study)");
   if (!o.analysis.empty() || !o.hist.empty() || !o.csv.empty() || !o.compare.empty() || !o.labels.empty() ||
-      !o.states.empty() || o.state >= 0 || o.vtk || o.rigidity)
+      !o.states.empty() || o.state >= 0 || o.vtk || o.rigidity || o.clusters)
     throw core::InputError("", 0, "report", o.run,
                            "a study's report takes only -o, --formats and --no-figures (the runs' own reports: "
                            "jamkit report DIR/<scene>/seed-<k>.h5)");
@@ -235,6 +239,9 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
                             (dir / "analysis.h5").string()};
 
   std::string hist = files.hist;
+  if (!o.analysis.empty() && o.clusters)
+    throw core::InputError("", 0, "--clusters", o.analysis,
+                           "not with --analysis (the analysis is made already: give --clusters to jamkit analyze)");
   if (!o.analysis.empty() && o.rigidity)
     throw core::InputError("", 0, "--rigidity", o.analysis,
                            "not with --analysis (the analysis is made already: give --rigidity to jamkit analyze)");
@@ -271,7 +278,7 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
                  rep.seconds);
   }
 
-  if (o.analysis.empty()) run_analysis_for_report(run, files, o.rigidity, o.fit_weights, g);
+  if (o.analysis.empty()) run_analysis_for_report(run, files, o.rigidity, o.fit_weights, g, o.clusters);
   if (o.no_figures) return 0;
 
   const char* py_env = std::getenv("JAMKIT_PYTHON");
@@ -323,6 +330,8 @@ Runner add_report(CLI::App& app, const GlobalOptions& g) {
   cmd->add_flag("--no-figures", o->no_figures, "Only the analysis files and VTK, no figures");
   cmd->add_flag("--rigidity", o->rigidity,
                 "Analyse the equilibrium matrix of every state too (rank, indeterminacy; Fig. 7)");
+  cmd->add_flag("--clusters", o->clusters,
+                "Find the rigid clusters of every state too (pebble game; Fig. 8, docs/rigidity.md)");
   return [o, &g] { return run_report(*o, g); };
 }
 

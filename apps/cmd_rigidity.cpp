@@ -39,6 +39,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     std::string json, backend = "sparse_qr";
     double rank_tol = -1.0, mobilized = 0.99;
     int rattler_min_contacts = 0;  // 0: the default rule for mu
+    bool clusters = false;         // also the rigid clusters by the pebble game
   };
   auto o = std::make_shared<Opts>();
   add_packing_input_options(*cmd, o->in);
@@ -50,6 +51,9 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
                   "Rattler: fewer than this many force-bearing contacts (0 = 2 frictional, 3 frictionless)")
       ->check(CLI::Range(0, 64))
       ->capture_default_str();
+  cmd->add_flag("--clusters", o->clusters,
+                "Also the rigid clusters by the pebble game (frictional: Henkes et al.'s double bonds; the "
+                "cluster of every contact in the JSON)");
   cmd->add_option("--backend", o->backend, "Rank backend: sparse_qr or dense_svd (small systems)")
       ->check(CLI::IsMember({"sparse_qr", "dense_svd"}));
   return [o, &g] {
@@ -73,7 +77,10 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
                                : e.field() == "rank.tolerance" ? "--rank-tol" : e.field();
       throw core::InputError("command line", 0, flag, e.value(), e.rule());
     }
-    const network::RigidityReport r = network::analyze_rigidity(network::build_force_network(s.packing, no), opt);
+    const network::ForceNetwork net = network::build_force_network(s.packing, no);
+    const network::RigidityReport r = network::analyze_rigidity(net, opt);
+    network::ClusterReport cl;
+    if (o->clusters) cl = network::rigid_clusters(net, {});
     if (g.verbosity() != core::Verbosity::quiet) {
       fmt::print("{}: N' = {} ({} rattlers), Nc = {}, z = {:.4f}, z_iso = {:.4f}, dz = {:.4f}\n", s.title,
                  r.n_nonrattlers, r.n_rattlers, r.n_contacts, r.z, r.z_iso, r.delta_z);
@@ -90,6 +97,10 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
       if (g.verbose)
         fmt::print("rank backend {}, tolerance {:.3e} ({}); rattlers: {}; floppy = equations - rank - 2 translations\n",
                    r.rank_backend, r.frictional.tolerance_used, r.frictional.tolerance_rule, r.rattler_rule);
+      if (o->clusters) {
+        const nlohmann::ordered_json c{{"clusters", clusters_json(cl)}};
+        fmt::print("{}", clusters_text(c));
+      }
     }
     if (!o->json.empty()) {
       nlohmann::json j = {{"n_particles", r.n_particles},
@@ -100,6 +111,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
                           {"rank_backend", r.rank_backend}, {"total_s", r.total_s},
                           {"frictional", to_json(r.frictional)}, {"frictionless", to_json(r.frictionless)},
                           {"mobilized", to_json(r.mobilized)}};
+      if (o->clusters) j["clusters"] = nlohmann::json::parse(clusters_json(cl, true).dump());
       j.update(input_json(s));  // source, state, and the LAMMPS dump names
       write_output_file(o->json, j.dump(2) + "\n", "--json");
     }

@@ -14,6 +14,10 @@ run). Writes into DIR:
   fig4_mobilization      P(eta); R_f weak/strong and Delta z; eta histograms weak/strong
   fig5_correlation       eta against f~n for one state; Pearson weak/strong against <xi_n>
   fig6_force_chains      the disks and contacts of one state, line width proportional to fn
+  fig7_isostaticity      degree of force indeterminacy and floppy modes against <xi_n>
+  fig8_rigid_clusters    contacts of one state coloured by rigid cluster; largest cluster
+                         fraction against <xi_n> (pebble game, `--clusters`)
+  fig9_jamming_scaling   p and Delta z against phi - phi_J with the fits of "scaling"
   report.md              a table row per stored state, the figures, what is missing and why
   summary.csv, summary.json   the table of report.md, machine-readable
   figure_data.json       every array drawn, per figure and panel, for tests and re-plotting
@@ -627,6 +631,119 @@ def fig7(rec, out, fmts, states):
     return True
 
 
+def cluster_value(s, key):
+    c = s.get("clusters")
+    return num(c.get(key)) if isinstance(c, dict) else math.nan
+
+
+def fig8(rec, out, fmts, run, states, single, hists):
+    """Rigid clusters (docs/rigidity.md): one state's contacts coloured by cluster (the largest
+    red, the other clusters of 3+ particles in cycling colours, single-bond clusters grey), and
+    the largest cluster's fraction of particles against <xi_n>."""
+    name = "fig8_rigid_clusters"
+    with_c = [s for s in states if math.isfinite(cluster_value(s, "largest_fraction"))]
+    if not with_c:
+        rec.miss(name, None, "no clusters in the analysis: run `jamkit analyze --all --clusters` "
+                 "(with --hist for the picture) or `jamkit report --clusters`")
+        return False
+    fig, (ax_p, ax_f) = plt.subplots(1, 2, figsize=(12, 5.4), gridspec_kw={"width_ratios": [1.2, 1]})
+    xs = [num(s.get("mean_overlap")) for s in with_c]
+    o = np.argsort(xs)
+    xs = [xs[q] for q in o]
+    fr = [cluster_value(with_c[q], "largest_fraction") for q in o]
+    ks = [with_c[q].get("state") for q in o]
+    variant = with_c[0]["clusters"].get("variant", "")
+    ax_f.plot(xs, fr, "o-", color="C3", ms=5, lw=0.8, label=f"largest cluster ({variant} pebble game)")
+    ax_f.set_xscale("log")
+    ax_f.set_ylim(-0.03, 1.03)
+    ax_f.set_xlabel(XI)
+    ax_f.set_ylabel("largest rigid cluster / N")
+    ax_f.legend(fontsize=8)
+    rec.put(name, "largest_fraction", variant, xi=xs, largest_fraction=fr, state=ks)
+    k = single.get("state") if single is not None else None
+    g = hists.group(k) if k is not None else None
+    labels = None
+    if g is not None and "clusters" in g and "contact_cluster" in g["clusters"]:
+        labels = np.asarray(g["clusters"]["contact_cluster"][...], float).astype(int)
+        sizes = np.asarray(g["clusters"]["cluster_size"][...], float).astype(int)
+    if labels is None:
+        ax_p.text(0.5, 0.5, "no per-contact cluster labels in the histogram file\n"
+                  "(jamkit analyze --all --clusters --hist FILE)", ha="center", va="center",
+                  transform=ax_p.transAxes, fontsize=9)
+        ax_p.set_axis_off()
+        rec.miss(name, None, "no per-contact cluster labels (picture)")
+    else:
+        st = read_run_state(run, k)
+        lx, ly = st["Lx"], st["Ly"]
+        ax_p.set_xlim(0, lx)
+        ax_p.set_ylim(0, ly)
+        ax_p.set_aspect("equal")
+        largest = int(np.argmax(sizes)) if len(sizes) else -1
+        palette = [plt.cm.tab10(q) for q in (0, 1, 2, 4, 5, 6, 8, 9)]
+        segs, colors, seg_cluster = [], [], []
+        for c in range(len(labels)):
+            lab = labels[c]
+            if lab < 0 or c >= len(st["i"]):
+                continue
+            i, j = st["i"][c], st["j"][c]
+            dx, dy = st["x"][j] - st["x"][i], st["y"][j] - st["y"][i]
+            dx -= lx * np.rint(dx / lx)
+            dy -= ly * np.rint(dy / ly)
+            col = ((0.85, 0.1, 0.1, 1.0) if lab == largest else
+                   palette[lab % len(palette)] if sizes[lab] >= 3 else (0.6, 0.6, 0.6, 1.0))
+            for pc in periodic_pieces((st["x"][i], st["y"][i]), (dx, dy), lx, ly):
+                segs.append([(pc[0], pc[1]), (pc[2], pc[3])])
+                colors.append(col)
+                seg_cluster.append(int(lab))
+        ax_p.add_collection(LineCollection(segs, colors=colors, linewidths=1.0))
+        ax_p.set_title(f"state {k}, {xi_label(single)}: rigid clusters (largest in red, "
+                       "single bonds grey)", fontsize=9)
+        rec.put(name, "picture", "segments", cluster=seg_cluster, n_segments=len(segs), state=k,
+                largest=largest)
+    save(fig, out, name, fmts)
+    return True
+
+
+def fig9(rec, out, fmts, analysis_path, states):
+    """p and Delta z against phi - phi_J (docs/analysis.md, "Jamming scaling")."""
+    name = "fig9_jamming_scaling"
+    try:
+        with open(analysis_path) as f:
+            sc = json.load(f).get("scaling")
+    except (OSError, ValueError, AttributeError):
+        sc = None
+    pj = num(sc.get("phi_J")) if isinstance(sc, dict) else math.nan
+    if not math.isfinite(pj):
+        rec.miss(name, None, "no phi_J in the analysis (\"scaling\" of `jamkit analyze --all`; it "
+                 "needs 4 or more states with p > 0 and a minimum of the fit's residual)")
+        return False
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.5))
+    for ax, key, label, fitkey in ((axs[0], "pressure", "p", "pressure"),
+                                   (axs[1], "delta_z", r"$\Delta z$", "delta_z")):
+        xs, ys = [], []
+        for s in states:
+            phi, y = num(s.get("packing_fraction")), num(s.get(key))
+            if math.isfinite(phi) and phi > pj and y > 0:
+                xs.append(phi - pj), ys.append(y)
+        ax.plot(xs, ys, "o", color="C0", ms=5, label="states")
+        f = sc.get(fitkey) or {}
+        a, e = num(f.get("prefactor")), num(f.get("exponent"))
+        fx = []
+        if xs and math.isfinite(a) and math.isfinite(e):
+            fx = np.geomspace(min(xs), max(xs), 50)
+            err = num(f.get("exponent_error"))
+            ax.plot(fx, a * fx ** e, "-", color="C3", lw=1,
+                    label=f"fit: exponent {e:.3f} ± {err:.3f}" if math.isfinite(err) else f"fit: exponent {e:.3f}")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(r"$\phi - \phi_J$" + f"  (φ_J = {pj:.5f})")
+        ax.set_ylabel(label)
+        ax.legend(fontsize=8)
+        rec.put(name, key, "states", dphi=xs, value=ys, fit_x=list(fx), phi_J=pj)
+    save(fig, out, name, fmts)
+    return True
+
+
 def mobilized_threshold(states):
     for s in states:
         t = num(s.get("mobilized_threshold"))
@@ -936,6 +1053,12 @@ FIGURES = [
      "of the equilibrium matrix; frictionless: Nc − rank) per non-rattler disk, against the "
      "counting estimate from z − z_iso (lines), and floppy modes per non-rattler disk, against "
      "⟨ξn⟩ (`jamkit analyze --all --rigidity` or `jamkit report --rigidity`; docs/rigidity.md)."),
+    ("fig8_rigid_clusters", "Rigid clusters by the pebble game (docs/rigidity.md): the contacts of "
+     "one state coloured by cluster (largest red, single bonds grey) and the largest cluster's "
+     "fraction of the particles against ⟨ξn⟩ (`jamkit analyze --all --clusters` or "
+     "`jamkit report --clusters`)."),
+    ("fig9_jamming_scaling", "Jamming scaling: pressure and Δz against φ − φ_J with the power-law "
+     "fits of `scaling` (φ_J from the pressure fit; docs/analysis.md)."),
 ]
 
 
@@ -1121,6 +1244,8 @@ def main(argv):
                     os.remove(p)
     drawn["fig6_force_chains"] = fig6(rec, out, fmts, args.run, single, jammed, states) if states else False
     drawn["fig7_isostaticity"] = fig7(rec, out, fmts, jammed)
+    drawn["fig8_rigid_clusters"] = fig8(rec, out, fmts, args.run, jammed, single, hists)
+    drawn["fig9_jamming_scaling"] = fig9(rec, out, fmts, args.analysis, jammed)
 
     cols, qcols, rows = summary_rows(states)
     keys = [key for key, _, _ in cols] + [key for key, _, _ in qcols if key != "state"]

@@ -211,11 +211,25 @@ TEST_CASE("analyze the LAMMPS fixture: jamkit against an independent numpy compu
     INFO(k);
     REQUIRE(a.contains(k));
   }
+  const auto same = [](const json& got, const json& want) {
+    if (want.is_number_integer()) CHECK(got == want);
+    else CHECK(got.get<double>() == Approx(want.get<double>()).epsilon(1e-9));
+  };
   for (auto it = b.begin(); it != b.end(); ++it) {
     INFO(it.key());
-    if (it->is_number_integer()) CHECK(a[it.key()] == *it);
-    else CHECK(a[it.key()].get<double>() == Approx(it->get<double>()).epsilon(1e-9));
+    if (!it->is_object()) {
+      same(a[it.key()], *it);
+      continue;
+    }
+    for (auto sub = it->begin(); sub != it->end(); ++sub) {  // stress.xx, fabric.xy, ...
+      INFO(sub.key());
+      REQUIRE(a[it.key()].contains(sub.key()));
+      // Off-diagonal terms are sums of both signs: compared relative to the pressure.
+      CHECK(a[it.key()][sub.key()].get<double>() ==
+            Approx(sub->get<double>()).margin(1e-9 * std::abs(b["pressure"].get<double>()) + 1e-12));
+    }
   }
+  CHECK(a["pressure"].get<double>() > 0.0);
   // The fixture is a real jammed state: frictional, some rattlers, a few mobilized contacts.
   CHECK(a["n_rattlers"].get<int>() > 0);
   CHECK(a["n_mobilized"].get<int>() > 0);

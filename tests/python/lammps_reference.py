@@ -76,6 +76,23 @@ out = dict(n_particles=n, n_rattlers=n - nprime, n_contacts=nc, z=2 * nc / nprim
            rf_weak=float(np.mean(e[weak] > 0.99)), rf_strong=float(np.mean(e[~weak] > 0.99)),
            pearson_weak=float(np.corrcoef(f[weak], e[weak])[0, 1]),
            pearson_strong=float(np.corrcoef(f[~weak], e[~weak])[0, 1]))
+# Stress from LAMMPS's own force vectors (Fn, Ft: the force on one disk of the pair; which one
+# is read off the sign of d . Fn, repulsive), sigma_ab = (1/A) sum d_a F_b with F the force on j.
+fvec = np.stack([c[:, 4] + c[:, 6], c[:, 5] + c[:, 7]], axis=1)
+on_j = np.sign(np.sum(dx * c[:, 4] + dy * c[:, 5]))
+fvec *= on_j if on_j != 0 else 1.0
+area = lx * ly
+sxx, sxy = np.sum(dx * fvec[:, 0]) / area, np.sum(dx * fvec[:, 1]) / area
+syx, syy = np.sum(dy * fvec[:, 0]) / area, np.sum(dy * fvec[:, 1]) / area
+out["stress"] = dict(xx=float(sxx), yy=float(syy), xy=float(sxy), yx=float(syx))
+# The virial, -(1/2A) sum r_ij . F_ij with r_ij = x_j - x_i and F_ij the force on i.
+out["pressure"] = float(-np.sum(dx * -fvec[:, 0] + dy * -fvec[:, 1]) / (2 * area))
+out["shear_stress"] = float(np.hypot((sxx - syy) / 2, (sxy + syx) / 2))
+nx, ny = dx[act] / np.hypot(dx[act], dy[act]), dy[act] / np.hypot(dx[act], dy[act])
+R = np.array([[np.mean(nx * nx), np.mean(nx * ny)], [np.mean(nx * ny), np.mean(ny * ny)]])
+lam = np.linalg.eigvalsh(R)
+out["fabric"] = dict(xx=float(R[0, 0]), yy=float(R[1, 1]), xy=float(R[0, 1]))
+out["fabric_anisotropy"] = float(2 * (lam[1] - lam[0]))
 for name, v in (("fn", f), ("ft", t)):
     s, g1, g2 = moments(v)
     out[name + "_sigma"], out[name + "_skewness"], out[name + "_excess_kurtosis"] = map(float, (s, g1, g2))

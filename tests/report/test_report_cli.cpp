@@ -45,7 +45,7 @@ TEST_CASE("report draws the analysis of a run and writes its VTK series", "[cli]
                                   other + "/analysis.json --labels this other");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
-  CHECK_THAT(r.output, Catch::Contains("6 of 7 figures"));
+  CHECK_THAT(r.output, Catch::Contains("6 of 9 figures"));
   CHECK_THAT(r.output, Catch::Contains("states.pvd (4 states"));
   check_report(rep, fx, "full", other + "/analysis.json");
   for (const char* f : {"report.md", "summary.csv", "summary.json", "analysis.json", "analysis.h5",
@@ -86,7 +86,7 @@ TEST_CASE("report of a run without a jammed state says what is missing", "[cli]"
                                   " --formats png --vtk");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
-  CHECK_THAT(r.output, Catch::Contains("1 of 7 figures"));
+  CHECK_THAT(r.output, Catch::Contains("1 of 9 figures"));
   CHECK_THAT(r.output, Catch::Contains("time = state index"));
   check_report(dir.file("rep"), fx, "unjammed");
   const auto v = test::run_command(kPython + " " + kPy + "check_vtk.py " + dir.file("rep/vtk") + " " +
@@ -160,7 +160,7 @@ TEST_CASE("report --rigidity draws the distance from isostaticity from each stat
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   CHECK(std::filesystem::exists(rep + "/fig7_isostaticity.png"));
-  CHECK_THAT(r.output, Catch::Contains("7 of 7 figures"));
+  CHECK_THAT(r.output, Catch::Contains("8 of 9 figures"));  // fig8 needs --clusters; fig9 (scaling) is drawn
   // What fig. 7 plots is the analysis's rank-based indeterminacy per non-rattler, and that is
   // 2 Nc - rank for every state (and rank <= 3 N').
   const auto a = test::run_command(kPython + " -c \"import json,math; "
