@@ -313,28 +313,34 @@ network::FitOptions fit_options(int bins, int bootstrap, const std::string& fit_
   return o;
 }
 
-py::dict fit_fn(py::handle samples, int bins, int bootstrap, const std::string& fit_weights, std::uint64_t seed) {
+// One sample of forces fitted as `jamkit analyze` fits it: `fit` the network fit, `add` the
+// command's JSON of its result (fit_json.hpp), so the dict has the command's keys.
+template <class Fit, class Add>
+py::dict fit_samples(py::handle samples, int bins, int bootstrap, const std::string& fit_weights, std::uint64_t seed,
+                     Fit fit, Add add) {
   const network::FitOptions o = fit_options(bins, bootstrap, fit_weights, seed);
   const std::vector<double> f = doubles(samples, "samples");
   nlohmann::ordered_json j;
   {
     py::gil_scoped_release release;
     j["fit_weights"] = network::to_string(o.variance);
-    apps::add_fn_fit_json(j, network::fit_normal_forces(f, o));
+    add(j, fit(f, o));
   }
   return to_python(j);
 }
 
+py::dict fit_fn(py::handle samples, int bins, int bootstrap, const std::string& fit_weights, std::uint64_t seed) {
+  return fit_samples(
+      samples, bins, bootstrap, fit_weights, seed,
+      [](const std::vector<double>& f, const network::FitOptions& o) { return network::fit_normal_forces(f, o); },
+      [](nlohmann::ordered_json& j, const auto& r) { apps::add_fn_fit_json(j, r); });
+}
+
 py::dict fit_ft(py::handle samples, int bins, int bootstrap, const std::string& fit_weights, std::uint64_t seed) {
-  const network::FitOptions o = fit_options(bins, bootstrap, fit_weights, seed);
-  const std::vector<double> f = doubles(samples, "samples");
-  nlohmann::ordered_json j;
-  {
-    py::gil_scoped_release release;
-    j["fit_weights"] = network::to_string(o.variance);
-    apps::add_ft_fit_json(j, network::fit_tangential_forces(f, o));
-  }
-  return to_python(j);
+  return fit_samples(
+      samples, bins, bootstrap, fit_weights, seed,
+      [](const std::vector<double>& f, const network::FitOptions& o) { return network::fit_tangential_forces(f, o); },
+      [](nlohmann::ordered_json& j, const auto& r) { apps::add_ft_fit_json(j, r); });
 }
 
 // ---- runs -------------------------------------------------------------------------------
