@@ -263,3 +263,35 @@ TEST_CASE("jamkit rigidity and indeterminacy reject incomplete LAMMPS input", "[
     CHECK_THAT(r.output, Catch::Contains("run files only"));
   }
 }
+
+TEST_CASE("jamkit rigidity --clusters and analyze --rigidity --clusters: the lattice is one rigid cluster", "[cli]") {
+  test::TempDir dir;
+  const std::string run = write_lattice_run(dir);
+  auto r = test::run_jamkit("rigidity " + run + " --state 0 --clusters --json " + dir.file("r.json"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("clusters ("));
+  const auto j = nlohmann::json::parse(test::read_text(dir.file("r.json")));
+  REQUIRE(j.contains("clusters"));
+  const auto& c = j["clusters"];
+  CHECK(c["n_clusters"] == 1);  // a periodic triangular lattice: every disk in one rigid body
+  CHECK(c["largest_fraction"].get<double>() == 1.0);
+  CHECK(c["largest_size"] == 36);
+  CHECK(c["floppy_modes"] == 0);
+  // the pebble game's count is the rank of the same network's equilibrium matrix (docs/rigidity.md)
+  CHECK(c["independent_bonds"] == j["mobilized"]["rank"]);
+  REQUIRE(c["contact_cluster"].size() == 108);  // the cluster of every contact, here all the same
+  for (const auto& k : c["contact_cluster"]) CHECK(k == c["contact_cluster"][0]);
+  // without --clusters there is no key
+  r = test::run_jamkit("rigidity " + run + " --state 0 --json " + dir.file("plain.json"));
+  REQUIRE(r.exit_code == 0);
+  CHECK_FALSE(nlohmann::json::parse(test::read_text(dir.file("plain.json"))).contains("clusters"));
+  // analyze: the same counts under the state's "clusters", without the per-contact arrays
+  r = test::run_jamkit("analyze " + run + " --all --rigidity --clusters --no-hist --json " + dir.file("a.json"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const auto a = nlohmann::json::parse(test::read_text(dir.file("a.json")));
+  const auto& ac = a["states"][0]["clusters"];
+  for (const char* key : {"n_clusters", "largest_fraction", "floppy_modes", "independent_bonds"}) CHECK(ac[key] == c[key]);
+  CHECK_FALSE(ac.contains("contact_cluster"));
+}
