@@ -274,11 +274,23 @@ py::dict rigidity(const std::shared_ptr<PackingData>& d, std::optional<double> m
   return to_python(j);
 }
 
-py::dict indeterminacy(const std::shared_ptr<PackingData>& d, std::optional<double> mu, std::int64_t contacts,
+py::dict indeterminacy(const std::shared_ptr<PackingData>& d, std::optional<double> mu, py::object contacts,
                        std::uint64_t seed, const std::string& solver, const std::string& factor, int threads,
                        std::optional<double> tol, bool warm_start, int rattler_min_contacts) {
   network::IndeterminacyOptions opt;  // as `jamkit indeterminacy` (apps/cmd_indeterminacy.cpp)
-  opt.contacts = contacts;
+  // contacts: how many to sample (an int, -1: all) or exactly which (indices into the contacts)
+  if (py::isinstance<py::int_>(contacts)) {
+    opt.contacts = contacts.cast<std::int64_t>();
+  } else {
+    for (py::handle c : py::iter(contacts)) {
+      if (!py::isinstance<py::int_>(c))
+        throw core::InputError("indeterminacy", 0, "contacts", py::str(c).cast<std::string>(),
+                               "must be a contact index (an int) or a count");
+      opt.contact_list.push_back(c.cast<std::int64_t>());
+    }
+    if (opt.contact_list.empty())
+      throw core::InputError("indeterminacy", 0, "contacts", "[]", "an empty list: give indices or a count");
+  }
   opt.seed = seed;
   network::NetworkOptions no;
   mu = mu_of(*d, mu);
@@ -735,10 +747,11 @@ packing_fraction are the stored ones.)")
         py::arg("rank_tol") = py::none(), py::arg("mobilized_threshold") = 0.99, py::arg("rattler_min_contacts") = 0,
         py::arg("backend") = "sparse_qr", "The object of `jamkit rigidity --json` (docs/rigidity.md).");
   m.def("indeterminacy", &indeterminacy, py::arg("packing"), py::kw_only(), py::arg("mu") = py::none(),
-        py::arg("contacts") = ind0.contacts, py::arg("seed") = ind0.seed, py::arg("solver") = "ipm",
+        py::arg("contacts") = py::int_(ind0.contacts), py::arg("seed") = ind0.seed, py::arg("solver") = "ipm",
         py::arg("factor") = "supernodal", py::arg("threads") = ind0.threads, py::arg("tol") = py::none(),
         py::arg("warm_start") = false, py::arg("rattler_min_contacts") = 0,
-        "The object of `jamkit indeterminacy --json` (docs/rigidity.md): contacts = how many to sample (-1: all).");
+        "The object of `jamkit indeterminacy --json` (docs/rigidity.md): contacts = how many to sample (-1: all), "
+        "or a list of contact indices (exactly those).");
   const network::FitOptions fit0;
   m.def("fit_fn", &fit_fn, py::arg("samples"), py::kw_only(), py::arg("bins") = fit0.bins,
         py::arg("bootstrap") = fit0.bootstrap_resamples, py::arg("fit_weights") = "mighell", py::arg("seed") = fit0.seed,

@@ -356,6 +356,21 @@ std::vector<std::size_t> sample_contacts(const EquilibriumMatrix& m, const Indet
   std::vector<std::size_t> sample;  // the fn column of each active contact, canonical order
   for (std::size_t col = 0; col < m.column_kind.size(); ++col)
     if (m.column_kind[col] == 'n') sample.push_back(col);
+  if (!opt.contact_list.empty()) {  // exactly the contacts asked for
+    std::vector<std::size_t> chosen;
+    for (const std::int64_t c : opt.contact_list) {
+      const auto it = std::find_if(sample.begin(), sample.end(),
+                                   [&](std::size_t col) { return m.column_contact[col] == c; });
+      if (it == sample.end())
+        throw core::InputError("", 0, "contacts", std::to_string(c),
+                               "not an active contact of the network (out of range, a rattler's, or without force)");
+      if (std::find(chosen.begin(), chosen.end(), *it) != chosen.end())
+        throw core::InputError("", 0, "contacts", std::to_string(c), "listed twice");
+      chosen.push_back(*it);
+    }
+    std::sort(chosen.begin(), chosen.end());
+    return chosen;
+  }
   if (opt.contacts > 0 && static_cast<std::size_t>(opt.contacts) < sample.size()) {
     core::SplitMix64 rng{opt.seed};
     const std::size_t want = static_cast<std::size_t>(opt.contacts);

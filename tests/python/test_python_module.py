@@ -118,6 +118,24 @@ def test_rigidity_and_indeterminacy_equal_cli_json(small_run, tmp_path):
     assert ind["n_sampled"] == 3 and len(ind["ranges"]) == 3
 
 
+def test_indeterminacy_of_listed_contacts(small_run):
+    s = jamkit.open_run(small_run)[-1]
+    sampled = jamkit.indeterminacy(s, contacts=3, threads=1)
+    picked = [r["contact"] for r in sampled["ranges"]]
+    # exactly the contacts asked for (in any order), with the ranges the sample found for them
+    listed = jamkit.indeterminacy(s, contacts=list(reversed(picked)), threads=1)
+    assert [r["contact"] for r in listed["ranges"]] == picked
+    for a, b in zip(listed["ranges"], sampled["ranges"]):
+        assert a["fn_min"] == pytest.approx(b["fn_min"], abs=1e-9)
+        assert a["fn_max"] == pytest.approx(b["fn_max"], abs=1e-9)
+    with pytest.raises(ValueError, match="contacts = 999999"):
+        jamkit.indeterminacy(s, contacts=[999999], threads=1)
+    with pytest.raises(ValueError, match="listed twice"):
+        jamkit.indeterminacy(s, contacts=[picked[0], picked[0]], threads=1)
+    with pytest.raises(ValueError, match="empty list"):
+        jamkit.indeterminacy(s, contacts=[], threads=1)
+
+
 def test_fits_equal_the_analysis_fits(small_run):
     s = jamkit.open_run(small_run)[-1]
     d = jamkit.analyze(s, bootstrap=10)

@@ -51,6 +51,10 @@ RangeSolver parse_range_solver(const std::string& name);  // throws core::InputE
 struct IndeterminacyOptions {
   std::int64_t contacts = 100;  // contacts sampled (-1: all); each costs two LPs
   std::uint64_t seed = 1;       // sample of contacts (splitmix64, reproducible everywhere)
+  // Non-empty: exactly these contacts (indices into packing.contacts, any order, no repeats)
+  // instead of a sample; `contacts` and `seed` are then unused. A listed contact that is not an
+  // active one of the network (a rattler's, or without force) is refused naming its index.
+  std::vector<std::int64_t> contact_list;
   // Relative distance ||f - f*|| / ||f|| below which the observed state counts as feasible
   // (f* its nearest admissible state); a relaxed state at tol 1e-8 sits near 1e-9..1e-8.
   double feasibility_tol = 1e-6;
