@@ -103,7 +103,7 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
     const double dt = engine::automatic_dt(params, sim.min_mass(), sim.max_radius());
     // a throughput of a blown-up run would be a number of NaN arithmetic: refused (exit 3)
     auto blew_up = [&](const engine::MdReport& m, const char* phase) {
-      if (m.termination != "blown_up") return false;
+      if (m.termination != core::Termination::blown_up) return false;
       fmt::print(stderr, "jamkit bench throughput: the {} blew up after {} MD steps (a position or velocity went "
                  "non-finite at dt = {:.4g}); no throughput reported\n", phase, m.steps, dt);
       return true;

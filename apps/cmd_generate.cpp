@@ -99,6 +99,7 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     std::vector<Row> rows;
     engine::GenerateOptions go;
     go.stop = &g_stop;
+    go.threads_given = o->threads;
     go.on_state = [&](std::size_t k, const core::Packing& p, const core::StateInfo& in) {
       bar.update(k + 1, fmt::format("<xi_n> = {:.3e}", in.mean_overlap));
       rows.push_back({k, in.mean_overlap, in.packing_fraction, in.mean_fn, in.max_residual,
@@ -116,12 +117,12 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     if (g.verbose)
       go.on_relaxation = [](double phi, const engine::RelaxReport& rr, const char* what) {
         fmt::print(stderr, "  phi {:.7f}  {:<10} {:<9} steps {:>8}  <xi_n> {:.3e}  Nc {:>6}  res {:.2e}  {:.2f} s\n", phi,
-                   rr.termination, what, rr.steps, rr.mean_overlap, rr.n_contacts, rr.max_force_residual, rr.wall_s);
+                   core::to_string(rr.termination), what, rr.steps, rr.mean_overlap, rr.n_contacts, rr.max_force_residual, rr.wall_s);
       };
     const engine::GenerateReport r = engine::generate(scene, *writer, std::move(start), go);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
-    if (r.termination == "interrupted") bar.interrupted(fmt::format("{} states", r.states_total));
+    if (r.termination == core::Termination::interrupted) bar.interrupted(fmt::format("{} states", r.states_total));
     else bar.finish(fmt::format("{} states", r.states_total));
 
     if (g.verbose) {
@@ -130,27 +131,19 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
       for (const Row& w : rows)
         fmt::print("{:>5} {:>11.4e} {:>9.6f} {:>11.4e} {:>10.2e} {:>10.2e} {:>7} {:>9} {:>8.2f} {}\n", w.k, w.xi,
                    w.phi, w.fn, w.res, w.tres, w.nc, w.steps, w.wall, w.term);
-      fmt::print("relaxations {} (rejected steps {}), base dt {:.4g}, relax {:.2f} s, write {:.2f} s\n",
-                 r.relaxations, r.rejected_steps, r.dt, r.relax_s, r.write_s);
-      const double whole = r.search_s + r.above_s;
-      fmt::print("below jamming (to the first stored state): {} relaxations, {} MD steps, {:.1f} s ({:.0f}% of the run); "
-                 "above: {} relaxations, {} MD steps, {:.1f} s\n",
-                 r.search_relaxations, r.search_md_steps, r.search_s, whole > 0.0 ? 100.0 * r.search_s / whole : 0.0,
-                 r.above_relaxations, r.above_md_steps, r.above_s);
+      fmt::print("{}", r.full());
     }
-    if (r.termination == "interrupted") {
+    if (r.termination == core::Termination::interrupted) {
       const int sig = g_signal != 0 ? static_cast<int>(g_signal) : SIGINT;
       fmt::print(stderr, "jamkit generate: interrupted after {} stored states; continue with: jamkit generate --resume {}\n",
                  r.states_total, path);
       return 128 + sig;
     }
     if (!r.failure.empty()) {  // blown_up, phi_cap, box_too_small, no_progress (docs/engine.md, Limits)
-      fmt::print(stderr, "jamkit generate: {} ({}) -> {}\n", r.failure, r.termination, path);
+      fmt::print(stderr, "jamkit generate: {} ({}) -> {}\n", r.failure, core::to_string(r.termination), path);
       return static_cast<int>(core::ExitCode::not_converged);
     }
-    fmt::print("generate: {} states ({} new) to <xi_n> = {:.3e}, {} MD steps, {:.1f} s, max residual {:.2e} (tol {:.0e}) -> {}\n",
-                 r.states_total, r.states_stored, r.final_mean_overlap, r.md_steps, r.wall_s, r.max_residual,
-                 scene.protocol.tol, path);
+    fmt::print("generate: {} -> {}\n", r.brief(), path);
     fmt::print("threads: up to {} ({} CPUs available); {}\n", max_threads, engine::available_cpus(),
                engine::describe_team_steps());
     if (r.max_steps_states > 0) {
@@ -158,7 +151,7 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
                  r.max_steps_states, scene.protocol.max_relax_steps);
       return static_cast<int>(core::ExitCode::not_converged);
     }
-    if (r.termination == "max_states") {
+    if (r.termination == core::Termination::max_states) {
       fmt::print(stderr, "jamkit generate: stopped at protocol.max_states = {} before the target <xi_n>\n",
                  scene.protocol.max_states);
       return static_cast<int>(core::ExitCode::not_converged);

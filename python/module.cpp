@@ -495,7 +495,7 @@ py::dict report_dict(const engine::GenerateReport& r, const std::string& path, i
   nlohmann::ordered_json j;
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr); };
   j["path"] = path;
-  j["termination"] = r.termination;
+  j["termination"] = core::to_string(r.termination);
   j["failure"] = r.failure.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.failure);
   j["states_stored"] = r.states_stored;
   j["states_total"] = r.states_total;
@@ -509,7 +509,21 @@ py::dict report_dict(const engine::GenerateReport& r, const std::string& path, i
   j["wall_s"] = num(r.wall_s);
   j["relax_s"] = num(r.relax_s);
   j["write_s"] = num(r.write_s);
+  j["rebuilds"] = r.rebuilds;
+  j["rebuild_s"] = num(r.rebuild_s);
+  j["search_relaxations"] = r.search_relaxations;
+  j["search_md_steps"] = r.search_md_steps;
+  j["search_s"] = num(r.search_s);
+  j["above_relaxations"] = r.above_relaxations;
+  j["above_md_steps"] = r.above_md_steps;
+  j["above_s"] = num(r.above_s);
+  j["tol_given"] = num(r.tol_given);
+  j["tol_used"] = num(r.tol_used);
+  j["relaxer"] = r.relaxer;
+  j["threads_given"] = r.threads_given;
   j["max_threads"] = max_threads;
+  j["threads_used"] = r.threads_used;
+  j["summary"] = r.brief();
   return to_python(j);
 }
 
@@ -541,6 +555,7 @@ py::dict generate(py::object scene_arg, py::object out_arg, int threads, py::obj
   std::optional<py::error_already_set> callback_error;  // destroyed with the GIL held (below)
   engine::GenerateOptions go;
   go.stop = &stop;
+  go.threads_given = threads;
   go.on_state = [&](std::size_t k, const core::Packing& p, const core::StateInfo& in) {
     if (on_state.is_none() || stop.load()) return;
     py::gil_scoped_acquire acquire;
@@ -567,18 +582,18 @@ py::dict generate(py::object scene_arg, py::object out_arg, int threads, py::obj
     throw e;
   }
   const py::dict report = report_dict(r, out, max_threads);
-  if (r.termination == "interrupted")
+  if (r.termination == core::Termination::interrupted)
     raise_with_report(g_interrupted,
                       fmt::format("interrupted after {} stored states; continue with: jamkit generate --resume {}",
                                   r.states_total, out),
                       report);
-  if (!r.failure.empty()) raise_with_report(g_not_converged, fmt::format("{} ({}) -> {}", r.failure, r.termination, out), report);
+  if (!r.failure.empty()) raise_with_report(g_not_converged, fmt::format("{} ({}) -> {}", r.failure, core::to_string(r.termination), out), report);
   if (r.max_steps_states > 0)
     raise_with_report(g_not_converged,
                       fmt::format("{} stored states hit protocol.max_relax_steps = {} before reaching tol",
                                   r.max_steps_states, scene.protocol.max_relax_steps),
                       report);
-  if (r.termination == "max_states")
+  if (r.termination == core::Termination::max_states)
     raise_with_report(g_not_converged,
                       fmt::format("stopped at protocol.max_states = {} before the target <xi_n>", scene.protocol.max_states),
                       report);

@@ -8,13 +8,14 @@
 #include <fmt/format.h>
 
 #include "jamkit/core/error.hpp"
+#include "jamkit/core/random.hpp"
 
 namespace jamkit::engine {
 
 core::Packing random_placement(const core::Scene& scene) {
   const core::SystemParams& sp = scene.system;
   const auto n = static_cast<std::size_t>(sp.n_particles);
-  SplitMix64 rng(sp.seed);
+  core::SplitMix64 rng{sp.seed};
   core::Packing p;
   p.radius.resize(n);
   for (std::size_t k = 0; k < n; ++k) {

@@ -17,16 +17,16 @@
 
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/lammps_data.hpp"
+#include "jamkit/core/timer.hpp"
 #include "jamkit/engine/placement.hpp"
+#include "jamkit/engine/threads.hpp"
 
 namespace jamkit::engine {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using core::Clock;
+using core::seconds_since;
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -247,340 +247,461 @@ std::int64_t expected_states(const core::Scene& scene) {
   return static_cast<std::int64_t>(std::ceil(decades * pr.states_per_decade - 1e-9)) + 1;
 }
 
-GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, GenerateStart start,
-                        const GenerateOptions& options) {
-  const auto t0 = Clock::now();
-  const core::ProtocolParams& pr = scene.protocol;
-  GenerateReport rep;
-  rep.states_stored = 0, rep.relaxations = 0, rep.rejected_steps = 0, rep.md_steps = 0;
-  rep.max_steps_states = 0, rep.max_residual = 0.0, rep.relax_s = 0.0;
-  const double write_s0 = writer.write_seconds();
+namespace {
 
+// The compression protocol of one generate() call (docs/engine.md, Protocol): the protocol's
+// state between compression steps, and one method per phase of a step.
+class Compression {
+ public:
+  Compression(const core::Scene& scene, core::RunWriter& writer, GenerateStart start, const GenerateOptions& options);
+  GenerateReport run();
+
+ private:
+  double grid(std::int64_t k) const {
+    return pr_.first_mean_overlap * std::pow(10.0, static_cast<double>(k) / pr_.states_per_decade);
+  }
+  bool interrupted() const { return options_.stop && options_.stop->load(); }
+  // A failure ends the run (exit 3); the stored states stay as they are.
+  void fail(core::Termination termination, const std::string& why) {
+    rep_.termination = termination;
+    rep_.failure = fmt::format("{}; the {} stored states are intact", why, writer_.n_states());
+  }
+  void progress(double phi, double xi, std::int64_t steps_now) const;
+  void count(const RelaxReport& r);
+  void set_relax_options();
+  // Continue from the last stored state; true when that run is already complete.
+  bool resume(const core::StateInfo& in);
+  void relax_start();
+  // Every way the loop could run away ends it: false (and the failure set) when one does.
+  bool guards(double phi_t);
+  // One compression step: false when the run ends.
+  bool step();
+  // Store the relaxed trial; false when the target is reached.
+  bool store(const Simulation& trial, const RelaxReport& r);
+  GenerateReport finish();
+
+  const core::Scene& scene_;
+  const core::ProtocolParams& pr_;
+  core::RunWriter& writer_;
+  const GenerateOptions& options_;
+  GenerateStart start_;
+  Clock::time_point t0_ = Clock::now();
+  GenerateReport rep_;
+  double write_s0_ = 0.0;
   // Grid of stored <xi_n>: first * 10^(k / spd); a state is stored when it lands within a
   // quarter of the grid spacing (in log) of the next grid value.
-  const double spd = pr.states_per_decade;
-  auto grid = [&](std::int64_t k) { return pr.first_mean_overlap * std::pow(10.0, static_cast<double>(k) / spd); };
-  const double window = std::pow(10.0, 0.25 / spd);
-  const std::int64_t last_k = expected_states(scene) - 1;
+  double window_ = 1.0;
+  std::int64_t last_k_ = 0;
+  Simulation current_;
+  double phi_cap_ = 0.0, box_min_ = 0.0;
+  int stuck_ = 0;                  // relaxations in a row that hit max_relax_steps
+  std::int64_t since_stored_ = 0;  // relaxations since the last stored state
+  RelaxOptions ro_;
+  // Protocol state: the current relaxed configuration and what the next step depends on.
+  std::int64_t k_next_ = 0;
+  double slope_ = core::kNaN;
+  double coarse_ = 0.0;
+  std::int64_t total_steps_ = 0, relaxations_total_ = 0;
+  double wall_before_ = 0.0;
+  bool jammed_ = false;
+  double xi_c_ = 0.0;
+  double phi_c_ = 0.0;
+  // The search below jamming: up to and including the first stored state.
+  std::int64_t search_relaxations_ = 0, search_steps_ = 0;
+  double search_wall_ = 0.0;
+  bool searching_ = false;
+};
 
-  check_scene(scene);
-  check_start(start.packing,
-              start.resumed ? writer.path() : (scene.start.from.empty() ? scene.source : scene.start.from),
-              options.simulation);
-  Simulation current(start.packing, scene.contact, options.simulation);
-  check_dt(scene, current.min_mass(), current.max_radius());
-  const double phi_cap = max_packing_fraction(scene, std::sqrt(current.min_mass()));
-  const double box_min = min_box_side(current.max_radius(), options.simulation);
-  int stuck = 0;                     // relaxations in a row that hit max_relax_steps
-  std::int64_t since_stored = 0;     // relaxations since the last stored state
-  // A failure ends the run (exit 3); the stored states stay as they are.
-  auto fail = [&](const char* termination, const std::string& why) {
-    rep.termination = termination;
-    rep.failure = fmt::format("{}; the {} stored states are intact", why, writer.n_states());
-  };
-  RelaxOptions ro;
-  ro.method = pr.relaxer;
-  ro.tol = pr.tol;
-  ro.dt = automatic_dt(scene, current.min_mass(), current.max_radius());
-  ro.stiffness_overlap = automatic_dt_overlap(scene);
-  ro.max_steps = pr.max_relax_steps;
-  ro.unjammed_overlap = 1e-3 * pr.first_mean_overlap;
+Compression::Compression(const core::Scene& scene, core::RunWriter& writer, GenerateStart start,
+                         const GenerateOptions& options)
+    : scene_(scene),
+      pr_(scene.protocol),
+      writer_(writer),
+      options_(options),
+      start_(std::move(start)),
+      current_((check_scene(scene),
+                check_start(start_.packing,
+                            start_.resumed ? writer.path()
+                                           : (scene.start.from.empty() ? scene.source : scene.start.from),
+                            options.simulation),
+                Simulation(start_.packing, scene.contact, options.simulation))) {
+  rep_.states_stored = 0, rep_.relaxations = 0, rep_.rejected_steps = 0, rep_.md_steps = 0;
+  rep_.max_steps_states = 0, rep_.max_residual = 0.0, rep_.relax_s = 0.0;
+  rep_.rebuilds = 0, rep_.rebuild_s = 0.0;
+  rep_.tol_given = pr_.tol;
+  rep_.relaxer = core::to_string(pr_.relaxer);
+  rep_.threads_given = options_.threads_given;
+  write_s0_ = writer_.write_seconds();
+  window_ = std::pow(10.0, 0.25 / pr_.states_per_decade);
+  last_k_ = expected_states(scene_) - 1;
+  check_dt(scene_, current_.min_mass(), current_.max_radius());
+  phi_cap_ = max_packing_fraction(scene_, std::sqrt(current_.min_mass()));
+  box_min_ = min_box_side(current_.max_radius(), options_.simulation);
+  set_relax_options();
+  coarse_ = options_.coarse_phi_step;
+  phi_c_ = current_.packing_fraction();
+  searching_ = writer_.n_states() == 0;
+}
+
+void Compression::set_relax_options() {
+  ro_.method = pr_.relaxer;
+  ro_.tol = pr_.tol;
+  ro_.dt = automatic_dt(scene_, current_.min_mass(), current_.max_radius());
+  ro_.stiffness_overlap = automatic_dt_overlap(scene_);
+  ro_.max_steps = pr_.max_relax_steps;
+  ro_.unjammed_overlap = 1e-3 * pr_.first_mean_overlap;
   // Earlier: overlaps a decade below the first stored state with fewer contacts than a rigid
   // packing (z_iso = 3 frictional, 4 frictionless) with up to 20% rattlers could carry.
-  ro.unjammed_mean_overlap = 1e-1 * pr.first_mean_overlap;
-  ro.unjammed_coordination = 0.8 * (scene.contact.friction > 0.0 ? 3.0 : 4.0);
-  ro.stop = options.stop;
-  rep.dt = ro.dt;
+  ro_.unjammed_mean_overlap = 1e-1 * pr_.first_mean_overlap;
+  ro_.unjammed_coordination = 0.8 * (scene_.contact.friction > 0.0 ? 3.0 : 4.0);
+  ro_.stop = options_.stop;
+  rep_.dt = ro_.dt;
+  rep_.tol_used = ro_.tol;
+}
 
-  // Protocol state: the current relaxed configuration and what the next step depends on.
-  std::int64_t k_next = 0;
-  double slope = core::kNaN;
-  double coarse = options.coarse_phi_step;
-  std::int64_t total_steps = 0, relaxations_total = 0;
-  double wall_before = 0.0;
-  bool jammed = false;
-  double xi_c = 0.0;
-  double phi_c = current.packing_fraction();
-  // The search below jamming: up to and including the first stored state.
-  std::int64_t search_relaxations = 0, search_steps = 0;
-  double search_wall = 0.0;
-  bool searching = writer.n_states() == 0;
+// Progress: the trial being relaxed (phi, its <xi_n> now, the MD steps it took so far).
+void Compression::progress(double phi, double xi, std::int64_t steps_now) const {
+  if (!options_.on_progress) return;
+  ProtocolProgress pg;
+  pg.states = static_cast<std::int64_t>(writer_.n_states());
+  pg.searching = writer_.n_states() == 0;
+  pg.compression_step = relaxations_total_ + (steps_now >= 0 ? 1 : 0);
+  pg.phi = phi;
+  pg.mean_overlap = xi;
+  pg.relaxations = relaxations_total_;
+  pg.md_steps = total_steps_ + std::max<std::int64_t>(steps_now, 0);
+  pg.wall_s = wall_before_ + seconds_since(t0_);
+  options_.on_progress(pg);
+}
 
-  auto interrupted = [&] { return options.stop && options.stop->load(); };
-  // Progress: the trial being relaxed (phi, its <xi_n> now, the MD steps it took so far).
-  auto progress = [&](double phi, double xi, std::int64_t steps_now) {
-    if (!options.on_progress) return;
-    ProtocolProgress pg;
-    pg.states = static_cast<std::int64_t>(writer.n_states());
-    pg.searching = writer.n_states() == 0;
-    pg.compression_step = relaxations_total + (steps_now >= 0 ? 1 : 0);
-    pg.phi = phi;
-    pg.mean_overlap = xi;
-    pg.relaxations = relaxations_total;
-    pg.md_steps = total_steps + std::max<std::int64_t>(steps_now, 0);
-    pg.wall_s = wall_before + seconds_since(t0);
-    options.on_progress(pg);
+void Compression::count(const RelaxReport& r) {
+  ++relaxations_total_;
+  ++rep_.relaxations;
+  rep_.md_steps += r.steps;
+  total_steps_ += r.steps;
+  rep_.relax_s += r.wall_s;
+  rep_.rebuilds += r.rebuilds;
+  rep_.rebuild_s += r.rebuild_s;
+}
+
+bool Compression::resume(const core::StateInfo& in) {
+  auto get = [&](const char* key) {
+    auto it = in.extra.find(key);
+    if (it == in.extra.end())
+      throw core::InputError(writer_.path(), 0, key, "", "missing: the run was not written by jamkit generate");
+    return it->second;
   };
-  auto count = [&](const RelaxReport& r) {
-    ++relaxations_total;
-    ++rep.relaxations;
-    rep.md_steps += r.steps;
-    total_steps += r.steps;
-    rep.relax_s += r.wall_s;
+  // The protocol's own state must be what generate writes: a NaN or fractional grid index
+  // cast to an integer is undefined (a run resumed from one stored 380 states of 25).
+  auto bad = [&](const char* key, double v, const char* rule) {
+    throw core::InputError(writer_.path(), 0, key, core::format_value(v), rule);
   };
-  if (start.resumed) {
-    const core::StateInfo& in = *start.resumed;
-    auto get = [&](const char* key) {
-      auto it = in.extra.find(key);
-      if (it == in.extra.end())
-        throw core::InputError(writer.path(), 0, key, "", "missing: the run was not written by jamkit generate");
-      return it->second;
-    };
-    // The protocol's own state must be what generate writes: a NaN or fractional grid index
-    // cast to an integer is undefined (a run resumed from one stored 380 states of 25).
-    auto bad = [&](const char* key, double v, const char* rule) {
-      throw core::InputError(writer.path(), 0, key, core::format_value(v), rule);
-    };
-    const double gi = get(kGridIndex), sl = get(kSlope), co = get(kCoarseStep), rx = get(kRelaxations);
-    if (!(gi >= 0.0 && gi <= static_cast<double>(last_k) + 1.0 && gi == std::floor(gi)))
-      bad(kGridIndex, gi, fmt::format("must be an integer in [0, {}] for this scene", last_k).c_str());
-    if (std::isinf(sl)) bad(kSlope, sl, "must be finite (or NaN: unknown)");
-    if (!(co > 0.0 && co <= 1.0)) bad(kCoarseStep, co, "must be in (0, 1]");
-    if (!(rx >= 0.0 && rx < 9e15 && rx == std::floor(rx))) bad(kRelaxations, rx, "must be an integer >= 0");
-    k_next = static_cast<std::int64_t>(gi) + 1;
-    slope = sl;
-    coarse = co;
-    relaxations_total = static_cast<std::int64_t>(rx);
-    total_steps = in.total_steps;
-    wall_before = in.total_wall_s;
-    jammed = true;
-    xi_c = in.mean_overlap;
-    searching = false;
-    // Runs written before the search's cost was recorded: unknown (NaN / -1).
-    auto opt = [&](const char* key) {
-      auto it = in.extra.find(key);
-      return it == in.extra.end() ? core::kNaN : it->second;
-    };
-    search_wall = opt(kSearchWall);
-    search_steps = std::isfinite(opt(kSearchSteps)) ? static_cast<std::int64_t>(opt(kSearchSteps)) : -1;
-    search_relaxations = std::isfinite(opt(kSearchRelaxations)) ? static_cast<std::int64_t>(opt(kSearchRelaxations)) : -1;
-    if (k_next > last_k || in.mean_overlap > pr.target_mean_overlap) {
-      rep.termination = "target_reached";
-      rep.states_total = static_cast<std::int64_t>(writer.n_states());
-      rep.final_mean_overlap = in.mean_overlap;
-      rep.wall_s = seconds_since(t0);
-      rep.write_s = 0.0;
-      rep.search_relaxations = search_relaxations, rep.search_md_steps = search_steps, rep.search_s = search_wall;
-      rep.above_relaxations = search_relaxations >= 0 ? relaxations_total - search_relaxations : -1;
-      rep.above_md_steps = search_steps >= 0 ? total_steps - search_steps : -1;
-      rep.above_s = wall_before - search_wall;
-      return rep;
+  const double gi = get(kGridIndex), sl = get(kSlope), co = get(kCoarseStep), rx = get(kRelaxations);
+  if (!(gi >= 0.0 && gi <= static_cast<double>(last_k_) + 1.0 && gi == std::floor(gi)))
+    bad(kGridIndex, gi, fmt::format("must be an integer in [0, {}] for this scene", last_k_).c_str());
+  if (std::isinf(sl)) bad(kSlope, sl, "must be finite (or NaN: unknown)");
+  if (!(co > 0.0 && co <= 1.0)) bad(kCoarseStep, co, "must be in (0, 1]");
+  if (!(rx >= 0.0 && rx < 9e15 && rx == std::floor(rx))) bad(kRelaxations, rx, "must be an integer >= 0");
+  k_next_ = static_cast<std::int64_t>(gi) + 1;
+  slope_ = sl;
+  coarse_ = co;
+  relaxations_total_ = static_cast<std::int64_t>(rx);
+  total_steps_ = in.total_steps;
+  wall_before_ = in.total_wall_s;
+  jammed_ = true;
+  xi_c_ = in.mean_overlap;
+  searching_ = false;
+  // Runs written before the search's cost was recorded: unknown (NaN / -1).
+  auto opt = [&](const char* key) {
+    auto it = in.extra.find(key);
+    return it == in.extra.end() ? core::kNaN : it->second;
+  };
+  search_wall_ = opt(kSearchWall);
+  search_steps_ = std::isfinite(opt(kSearchSteps)) ? static_cast<std::int64_t>(opt(kSearchSteps)) : -1;
+  search_relaxations_ =
+      std::isfinite(opt(kSearchRelaxations)) ? static_cast<std::int64_t>(opt(kSearchRelaxations)) : -1;
+  return k_next_ > last_k_ || in.mean_overlap > pr_.target_mean_overlap;
+}
+
+// Relax the start (a no-op for random placement) and classify it.
+void Compression::relax_start() {
+  RelaxReport r = relax(current_, ro_);
+  count(r);
+  ++search_relaxations_, search_steps_ += r.steps;
+  if (r.termination == core::Termination::interrupted) {
+    rep_.termination = core::Termination::interrupted;
+  } else if (r.termination == core::Termination::blown_up) {
+    fail(core::Termination::blown_up,
+         fmt::format("the relaxation of the start blew up after {} MD steps (non-finite or runaway "
+                     "forces or kinetic energy) at dt = {:.4g}: check {}",
+                     r.steps, ro_.dt, likely_key(scene_, current_)));
+  } else if (r.termination != core::Termination::unjammed) {
+    jammed_ = true;
+    xi_c_ = r.mean_overlap;
+    while (k_next_ < last_k_ && grid(k_next_) * window_ < xi_c_) ++k_next_;
+  }
+  phi_c_ = current_.packing_fraction();
+}
+
+bool Compression::guards(double phi_t) {
+  if (!(phi_t <= phi_cap_)) {
+    fail(core::Termination::phi_cap,
+         fmt::format("the next compression step would reach packing fraction {:.4g}, above {:.4g} where no "
+                     "state with <xi_n> <= protocol.target_mean_overlap = {:.3g} can be: the packing "
+                     "does not jam (check contact.kn, protocol.dt and the start)",
+                     phi_t, phi_cap_, pr_.target_mean_overlap));
+    return false;
+  }
+  const double shrink = std::sqrt(phi_c_ / phi_t);
+  if (std::min(current_.box().lx, current_.box().ly) * shrink < box_min_) {
+    fail(core::Termination::box_too_small,
+         fmt::format("the next compression step (packing fraction {:.4g}) would make the box "
+                     "{:.4g} x {:.4g}, narrower than {:.4g} = 2 (2 r_max + skin) that the "
+                     "nearest-image rule needs: use more particles (system.n_particles) or an "
+                     "aspect ratio nearer 1",
+                     phi_t, current_.box().lx * shrink, current_.box().ly * shrink, box_min_));
+    return false;
+  }
+  if (stuck_ >= kMaxStuckRelaxations || since_stored_ >= kMaxRelaxationsPerState) {
+    fail(core::Termination::no_progress,
+         stuck_ >= kMaxStuckRelaxations
+             ? fmt::format("{} relaxations in a row hit protocol.max_relax_steps = {} without reaching "
+                           "protocol.tol = {:.3g}: raise max_relax_steps or tol, or lower {} (dt = {:.4g})",
+                           stuck_, pr_.max_relax_steps, pr_.tol, likely_key(scene_, current_), ro_.dt)
+             : fmt::format("{} relaxations without a stored state (packing fraction {:.6g}, <xi_n> {:.3e})",
+                           since_stored_, phi_c_, xi_c_));
+    return false;
+  }
+  return true;
+}
+
+bool Compression::step() {
+  if (interrupted()) {
+    rep_.termination = core::Termination::interrupted;
+    return false;
+  }
+  if (static_cast<long>(writer_.n_states()) >= pr_.max_states) {
+    rep_.termination = core::Termination::max_states;
+    return false;
+  }
+  const double target = grid(k_next_);
+  const bool first_state = writer_.n_states() == 0;
+  const double cap = first_state ? pr_.first_state_max_overlap : 0.0;
+  const double upper = std::max(target * window_, cap);  // the highest <xi_n> stored
+  double dphi = coarse_;
+  if (jammed_) {
+    const double c = slope_ > 0.0 ? slope_ : 0.5;  // <xi_n> ~ 0.5 (phi - phi_J) for disks near r = 1
+    dphi = std::max((target - xi_c_) / c, 1e-14 * phi_c_);
+  }
+  const double phi_t = phi_c_ + dphi;
+  if (!guards(phi_t)) return false;
+  Simulation trial = current_;
+  trial.compress_to(phi_t);
+  const bool tiny_step = dphi <= 1e-12 * phi_c_;
+  // A trial clearly past the target window (1.5x its upper edge, judged at a coarse residual)
+  // is rejected without relaxing it to tol: near jamming that relaxation can take 10^5 steps
+  // only to be thrown away. A tiny step is always relaxed fully: it is stored in any case.
+  // The first state may be accepted anywhere up to first_state_max_overlap (if set): such a
+  // trial must be relaxed fully.
+  RelaxOptions rt = ro_;
+  if (!tiny_step) rt.overshoot_overlap = 1.5 * upper;
+  if (options_.on_progress)
+    rt.on_tick = [&](std::int64_t steps_now, const ContactSums& cs) { progress(phi_t, cs.mean_overlap(), steps_now); };
+  RelaxReport r = relax(trial, rt);
+  count(r);
+  if (searching_) ++search_relaxations_, search_steps_ += r.steps;
+  ++since_stored_;
+  stuck_ = r.termination == core::Termination::max_steps ? stuck_ + 1 : 0;
+  if (r.termination == core::Termination::interrupted) {
+    rep_.termination = core::Termination::interrupted;
+    return false;
+  }
+  // Never store, accept or step from a garbage state.
+  if (r.termination == core::Termination::blown_up || !std::isfinite(r.mean_overlap) || !std::isfinite(r.mean_fn)) {
+    fail(core::Termination::blown_up,
+         fmt::format("the relaxation at packing fraction {:.6g} blew up after {} MD steps (non-finite or "
+                     "runaway forces or kinetic energy) at dt = {:.4g}: check {}",
+                     phi_t, r.steps, ro_.dt, likely_key(scene_, trial)));
+    return false;
+  }
+  auto log = [&](const char* what) {
+    if (options_.on_relaxation) options_.on_relaxation(phi_t, r, what);
+    progress(phi_t, r.mean_overlap, -1);
+  };
+  if (r.termination == core::Termination::unjammed) {
+    log("unjammed");
+    // Friction makes phi_J path dependent: a packing can unjam again under compression. Let
+    // the step grow back geometrically so the search does not crawl after a small step.
+    coarse_ = std::min(1.25 * coarse_, options_.coarse_phi_step);
+    current_ = std::move(trial);
+    phi_c_ = phi_t;
+    jammed_ = false;
+    slope_ = core::kNaN;
+    return true;
+  }
+  const double xi = r.mean_overlap;
+  const bool accept_first =
+      cap > 0.0 && r.termination == core::Termination::converged && xi >= target / window_ && xi <= cap;
+  if (accept_first)  // stored as it is; the grid continues above it
+    while (k_next_ < last_k_ && grid(k_next_ + 1) <= xi * window_) ++k_next_;
+  if ((r.termination == core::Termination::overshoot || xi > target * window_) && !tiny_step && !accept_first) {
+    // Overshoot: undo the step and take a smaller one.
+    ++rep_.rejected_steps;
+    log("rejected");
+    if (jammed_) {
+      slope_ = (xi - xi_c_) / dphi;
+    } else {
+      // phi_J lies in (phi_c, phi_t); with <xi_n> ~ c (phi - phi_J) the step that reaches
+      // the target is about dphi - (xi - target) / c. Trust it only within [1/16, 1/2] of
+      // the failed step.
+      const double c = slope_ > 0.0 ? slope_ : 1.0;
+      coarse_ = std::clamp(dphi - (xi - target) / c, dphi / 16.0, dphi / 2.0);
+    }
+    return true;
+  }
+  const double new_slope = jammed_ ? (xi - xi_c_) / dphi : xi / dphi;
+  if (new_slope > 0.0) slope_ = new_slope;
+  const bool to_store = xi >= target / window_ || tiny_step || accept_first;
+  if (to_store && !std::isfinite(r.max_force_residual)) {
+    // A state to store must have a residual: never a "converged" state with residual inf/NaN.
+    fail(core::Termination::blown_up,
+         fmt::format("the relaxed state at packing fraction {:.6g} has no finite residual (<fn> = {:.3g}, "
+                     "{} contacts): check {}",
+                     phi_t, r.mean_fn, r.n_contacts, likely_key(scene_, trial)));
+    return false;
+  }
+  if (to_store) {
+    log("stored");
+    return store(trial, r);
+  }
+  log("accepted");
+  current_ = std::move(trial);
+  phi_c_ = phi_t;
+  xi_c_ = xi;
+  jammed_ = true;
+  return true;
+}
+
+bool Compression::store(const Simulation& trial, const RelaxReport& r) {
+  const double xi = r.mean_overlap;
+  core::Packing p = trial.to_packing();
+  if (searching_) {
+    searching_ = false;
+    search_wall_ = wall_before_ + seconds_since(t0_);
+  }
+  core::StateInfo info;
+  info.mean_overlap = xi;
+  info.packing_fraction = trial.packing_fraction();
+  info.max_residual = r.max_force_residual;
+  info.max_torque_residual = r.max_torque_residual;
+  info.tol = pr_.tol;
+  info.mean_fn = r.mean_fn;
+  info.steps = r.steps;
+  info.total_steps = total_steps_;
+  info.wall_s = r.wall_s;
+  info.total_wall_s = wall_before_ + seconds_since(t0_);
+  info.termination = core::to_string(r.termination);
+  info.extra[kGridIndex] = static_cast<double>(k_next_);
+  info.extra[kSlope] = slope_;
+  info.extra[kCoarseStep] = coarse_;
+  info.extra[kRelaxations] = static_cast<double>(relaxations_total_);
+  info.extra[kSearchRelaxations] = static_cast<double>(search_relaxations_);
+  info.extra[kSearchSteps] = static_cast<double>(search_steps_);
+  info.extra[kSearchWall] = search_wall_;
+  info.extra["rebuilds"] = static_cast<double>(r.rebuilds);
+  info.extra["dt"] = ro_.dt;
+  writer_.append_state(p, info);
+  ++rep_.states_stored;
+  since_stored_ = 0;
+  if (r.termination == core::Termination::max_steps) ++rep_.max_steps_states;
+  double res = r.max_force_residual;
+  if (std::isfinite(r.max_torque_residual)) res = std::max(res, r.max_torque_residual);
+  rep_.max_residual = std::max(rep_.max_residual, res);
+  rep_.final_mean_overlap = xi;
+  if (options_.on_state) options_.on_state(writer_.n_states() - 1, p, info);
+  // Continue from the stored state itself, exactly as a resumed run does.
+  current_ = Simulation(p, scene_.contact, options_.simulation);
+  phi_c_ = current_.packing_fraction();
+  xi_c_ = xi;
+  jammed_ = true;
+  if (k_next_ >= last_k_ || xi > pr_.target_mean_overlap) {
+    rep_.termination = core::Termination::target_reached;
+    return false;
+  }
+  ++k_next_;
+  return true;
+}
+
+GenerateReport Compression::finish() {
+  rep_.threads_max = max_threads();
+  rep_.threads_used = describe_team_steps();
+  rep_.states_total = static_cast<std::int64_t>(writer_.n_states());
+  rep_.wall_s = seconds_since(t0_);
+  rep_.write_s = writer_.write_seconds() - write_s0_;
+  const double wall_total = wall_before_ + rep_.wall_s;
+  if (searching_) search_wall_ = wall_total;  // no state stored yet: everything so far was the search
+  rep_.search_relaxations = search_relaxations_;
+  rep_.search_md_steps = search_steps_;
+  rep_.search_s = search_wall_;
+  rep_.above_relaxations = search_relaxations_ >= 0 ? relaxations_total_ - search_relaxations_ : -1;
+  rep_.above_md_steps = search_steps_ >= 0 ? total_steps_ - search_steps_ : -1;
+  rep_.above_s = wall_total - search_wall_;
+  return rep_;
+}
+
+GenerateReport Compression::run() {
+  if (start_.resumed) {
+    if (resume(*start_.resumed)) {
+      rep_.termination = core::Termination::target_reached;
+      rep_.states_total = static_cast<std::int64_t>(writer_.n_states());
+      rep_.final_mean_overlap = start_.resumed->mean_overlap;
+      rep_.wall_s = seconds_since(t0_);
+      rep_.write_s = 0.0;
+      rep_.search_relaxations = search_relaxations_, rep_.search_md_steps = search_steps_, rep_.search_s = search_wall_;
+      rep_.above_relaxations = search_relaxations_ >= 0 ? relaxations_total_ - search_relaxations_ : -1;
+      rep_.above_md_steps = search_steps_ >= 0 ? total_steps_ - search_steps_ : -1;
+      rep_.above_s = wall_before_ - search_wall_;
+      return rep_;
     }
   } else {
-    // Relax the start (a no-op for random placement) and classify it.
-    RelaxReport r = relax(current, ro);
-    count(r);
-    ++search_relaxations, search_steps += r.steps;
-    if (r.termination == "interrupted") {
-      rep.termination = "interrupted";
-    } else if (r.termination == "blown_up") {
-      fail("blown_up", fmt::format("the relaxation of the start blew up after {} MD steps (non-finite or runaway "
-                                   "forces or kinetic energy) at dt = {:.4g}: check {}",
-                                   r.steps, ro.dt, likely_key(scene, current)));
-    } else if (r.termination != "unjammed") {
-      jammed = true;
-      xi_c = r.mean_overlap;
-      while (k_next < last_k && grid(k_next) * window < xi_c) ++k_next;
-    }
-    phi_c = current.packing_fraction();
+    relax_start();
   }
+  while (rep_.termination == core::Termination::not_run && step()) {
+  }
+  return finish();
+}
 
-  while (rep.termination.empty()) {
-    if (interrupted()) {
-      rep.termination = "interrupted";
-      break;
-    }
-    if (static_cast<long>(writer.n_states()) >= pr.max_states) {
-      rep.termination = "max_states";
-      break;
-    }
-    const double target = grid(k_next);
-    const bool first_state = writer.n_states() == 0;
-    const double cap = first_state ? pr.first_state_max_overlap : 0.0;
-    const double upper = std::max(target * window, cap);  // the highest <xi_n> stored
-    double dphi = coarse;
-    if (jammed) {
-      const double c = slope > 0.0 ? slope : 0.5;  // <xi_n> ~ 0.5 (phi - phi_J) for disks near r = 1
-      dphi = std::max((target - xi_c) / c, 1e-14 * phi_c);
-    }
-    const double phi_t = phi_c + dphi;
-    // Guards (docs/engine.md, Limits): every way this loop could run away ends it.
-    if (!(phi_t <= phi_cap)) {
-      fail("phi_cap", fmt::format("the next compression step would reach packing fraction {:.4g}, above {:.4g} where no "
-                                  "state with <xi_n> <= protocol.target_mean_overlap = {:.3g} can be: the packing "
-                                  "does not jam (check contact.kn, protocol.dt and the start)",
-                                  phi_t, phi_cap, pr.target_mean_overlap));
-      break;
-    }
-    const double shrink = std::sqrt(phi_c / phi_t);
-    if (std::min(current.box().lx, current.box().ly) * shrink < box_min) {
-      fail("box_too_small", fmt::format("the next compression step (packing fraction {:.4g}) would make the box "
-                                        "{:.4g} x {:.4g}, narrower than {:.4g} = 2 (2 r_max + skin) that the "
-                                        "nearest-image rule needs: use more particles (system.n_particles) or an "
-                                        "aspect ratio nearer 1",
-                                        phi_t, current.box().lx * shrink, current.box().ly * shrink, box_min));
-      break;
-    }
-    if (stuck >= kMaxStuckRelaxations || since_stored >= kMaxRelaxationsPerState) {
-      fail("no_progress",
-           stuck >= kMaxStuckRelaxations
-               ? fmt::format("{} relaxations in a row hit protocol.max_relax_steps = {} without reaching "
-                             "protocol.tol = {:.3g}: raise max_relax_steps or tol, or lower {} (dt = {:.4g})",
-                             stuck, pr.max_relax_steps, pr.tol, likely_key(scene, current), ro.dt)
-               : fmt::format("{} relaxations without a stored state (packing fraction {:.6g}, <xi_n> {:.3e})",
-                             since_stored, phi_c, xi_c));
-      break;
-    }
-    Simulation trial = current;
-    trial.compress_to(phi_t);
-    const bool tiny_step = dphi <= 1e-12 * phi_c;
-    // A trial clearly past the target window (1.5x its upper edge, judged at a coarse residual)
-    // is rejected without relaxing it to tol: near jamming that relaxation can take 10^5 steps
-    // only to be thrown away. A tiny step is always relaxed fully: it is stored in any case.
-    // The first state may be accepted anywhere up to first_state_max_overlap (if set): such a
-    // trial must be relaxed fully.
-    RelaxOptions rt = ro;
-    if (!tiny_step) rt.overshoot_overlap = 1.5 * upper;
-    if (options.on_progress)
-      rt.on_tick = [&](std::int64_t steps_now, const ContactSums& cs) { progress(phi_t, cs.mean_overlap(), steps_now); };
-    RelaxReport r = relax(trial, rt);
-    count(r);
-    if (searching) ++search_relaxations, search_steps += r.steps;
-    ++since_stored;
-    stuck = r.termination == "max_steps" ? stuck + 1 : 0;
-    if (r.termination == "interrupted") {
-      rep.termination = "interrupted";
-      break;
-    }
-    // Never store, accept or step from a garbage state.
-    if (r.termination == "blown_up" || !std::isfinite(r.mean_overlap) || !std::isfinite(r.mean_fn)) {
-      fail("blown_up", fmt::format("the relaxation at packing fraction {:.6g} blew up after {} MD steps (non-finite or "
-                                   "runaway forces or kinetic energy) at dt = {:.4g}: check {}",
-                                   phi_t, r.steps, ro.dt, likely_key(scene, trial)));
-      break;
-    }
-    auto log = [&](const char* what) {
-      if (options.on_relaxation) options.on_relaxation(phi_t, r, what);
-      progress(phi_t, r.mean_overlap, -1);
-    };
-    if (r.termination == "unjammed") {
-      log("unjammed");
-      // Friction makes phi_J path dependent: a packing can unjam again under compression. Let
-      // the step grow back geometrically so the search does not crawl after a small step.
-      coarse = std::min(1.25 * coarse, options.coarse_phi_step);
-      current = std::move(trial);
-      phi_c = phi_t;
-      jammed = false;
-      slope = core::kNaN;
-      continue;
-    }
-    const double xi = r.mean_overlap;
-    const bool accept_first = cap > 0.0 && r.termination == "converged" && xi >= target / window && xi <= cap;
-    if (accept_first)  // stored as it is; the grid continues above it
-      while (k_next < last_k && grid(k_next + 1) <= xi * window) ++k_next;
-    if ((r.termination == "overshoot" || xi > target * window) && !tiny_step && !accept_first) {
-      // Overshoot: undo the step and take a smaller one.
-      ++rep.rejected_steps;
-      log("rejected");
-      if (jammed) {
-        slope = (xi - xi_c) / dphi;
-      } else {
-        // phi_J lies in (phi_c, phi_t); with <xi_n> ~ c (phi - phi_J) the step that reaches
-        // the target is about dphi - (xi - target) / c. Trust it only within [1/16, 1/2] of
-        // the failed step.
-        const double c = slope > 0.0 ? slope : 1.0;
-        coarse = std::clamp(dphi - (xi - target) / c, dphi / 16.0, dphi / 2.0);
-      }
-      continue;
-    }
-    const double new_slope = jammed ? (xi - xi_c) / dphi : xi / dphi;
-    if (new_slope > 0.0) slope = new_slope;
-    if ((xi >= target / window || tiny_step || accept_first) && !std::isfinite(r.max_force_residual)) {
-      // A state to store must have a residual: never a "converged" state with residual inf/NaN.
-      fail("blown_up", fmt::format("the relaxed state at packing fraction {:.6g} has no finite residual (<fn> = {:.3g}, "
-                                   "{} contacts): check {}",
-                                   phi_t, r.mean_fn, r.n_contacts, likely_key(scene, trial)));
-      break;
-    }
-    if (xi >= target / window || tiny_step || accept_first) {
-      log("stored");
-      core::Packing p = trial.to_packing();
-      if (searching) {
-        searching = false;
-        search_wall = wall_before + seconds_since(t0);
-      }
-      core::StateInfo info;
-      info.mean_overlap = xi;
-      info.packing_fraction = trial.packing_fraction();
-      info.max_residual = r.max_force_residual;
-      info.max_torque_residual = r.max_torque_residual;
-      info.tol = pr.tol;
-      info.mean_fn = r.mean_fn;
-      info.steps = r.steps;
-      info.total_steps = total_steps;
-      info.wall_s = r.wall_s;
-      info.total_wall_s = wall_before + seconds_since(t0);
-      info.termination = r.termination;
-      info.extra[kGridIndex] = static_cast<double>(k_next);
-      info.extra[kSlope] = slope;
-      info.extra[kCoarseStep] = coarse;
-      info.extra[kRelaxations] = static_cast<double>(relaxations_total);
-      info.extra[kSearchRelaxations] = static_cast<double>(search_relaxations);
-      info.extra[kSearchSteps] = static_cast<double>(search_steps);
-      info.extra[kSearchWall] = search_wall;
-      info.extra["rebuilds"] = static_cast<double>(r.rebuilds);
-      info.extra["dt"] = ro.dt;
-      writer.append_state(p, info);
-      ++rep.states_stored;
-      since_stored = 0;
-      if (r.termination == "max_steps") ++rep.max_steps_states;
-      double res = r.max_force_residual;
-      if (std::isfinite(r.max_torque_residual)) res = std::max(res, r.max_torque_residual);
-      rep.max_residual = std::max(rep.max_residual, res);
-      rep.final_mean_overlap = xi;
-      if (options.on_state) options.on_state(writer.n_states() - 1, p, info);
-      // Continue from the stored state itself, exactly as a resumed run does.
-      current = Simulation(p, scene.contact, options.simulation);
-      phi_c = current.packing_fraction();
-      xi_c = xi;
-      jammed = true;
-      if (k_next >= last_k || xi > pr.target_mean_overlap) {
-        rep.termination = "target_reached";
-        break;
-      }
-      ++k_next;
-    } else {
-      log("accepted");
-      current = std::move(trial);
-      phi_c = phi_t;
-      xi_c = xi;
-      jammed = true;
-    }
-  }
-  rep.states_total = static_cast<std::int64_t>(writer.n_states());
-  rep.wall_s = seconds_since(t0);
-  rep.write_s = writer.write_seconds() - write_s0;
-  const double wall_total = wall_before + rep.wall_s;
-  if (searching) {  // no state stored yet: everything so far was the search
-    search_wall = wall_total;
-  }
-  rep.search_relaxations = search_relaxations;
-  rep.search_md_steps = search_steps;
-  rep.search_s = search_wall;
-  rep.above_relaxations = search_relaxations >= 0 ? relaxations_total - search_relaxations : -1;
-  rep.above_md_steps = search_steps >= 0 ? total_steps - search_steps : -1;
-  rep.above_s = wall_total - search_wall;
-  return rep;
+}  // namespace
+
+std::string GenerateReport::brief() const {
+  return fmt::format("{} states ({} new) to <xi_n> = {:.3e}, {} MD steps, {:.1f} s, max residual {:.2e} (tol {:.0e})",
+                     states_total, states_stored, final_mean_overlap, md_steps, wall_s, max_residual, tol_used);
+}
+
+std::string GenerateReport::full() const {
+  const double whole = search_s + above_s;
+  const double other = wall_s - relax_s - write_s;
+  std::string s = fmt::format("termination: {}{}\n", core::to_string(termination), failure.empty() ? "" : " (" + failure + ")");
+  s += fmt::format("states: {} stored now, {} in the run; final <xi_n> {:.4e}; max residual {:.2e}; {} stored at the "
+                   "step cap\n",
+                   states_stored, states_total, final_mean_overlap, max_residual, max_steps_states);
+  s += fmt::format("asked / used: tol {:.3g} / {:.3g}; relaxer {}; base dt {:.4g}; threads {} / up to {} ({})\n",
+                   tol_given, tol_used, relaxer, dt, threads_given < 0 ? std::string("not given") : threads_given == 0 ? std::string("0 (automatic)") : std::to_string(threads_given),
+                   threads_max, threads_used);
+  s += fmt::format("relaxations {} (rejected steps {}), MD steps {}, neighbour-list rebuilds {}\n", relaxations,
+                   rejected_steps, md_steps, rebuilds);
+  s += fmt::format("below jamming (to the first stored state): {} relaxations, {} MD steps, {:.1f} s ({:.0f}% of the run); "
+                   "above: {} relaxations, {} MD steps, {:.1f} s\n",
+                   search_relaxations, search_md_steps, search_s, whole > 0.0 ? 100.0 * search_s / whole : 0.0,
+                   above_relaxations, above_md_steps, above_s);
+  s += fmt::format("seconds: {:.2f} wall = relaxation {:.2f} (neighbour lists {:.2f}) + writing states {:.2f} + other {:.2f}\n",
+                   wall_s, relax_s, rebuild_s, write_s, other);
+  return s;
+}
+
+GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, GenerateStart start,
+                        const GenerateOptions& options) {
+  return Compression(scene, writer, std::move(start), options).run();
 }
 
 }  // namespace jamkit::engine

@@ -157,6 +157,7 @@ template <bool Rot>
 RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::int64_t rebuilds0 = sim.rebuilds();
+  const double rebuild_s0 = sim.rebuild_seconds();
   RelaxReport rep;
   const bool fire = o.method == core::Relaxer::fire;
   const double drag = fire ? 0.0 : o.drag;
@@ -192,12 +193,13 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
   const double e0 = 0.5 * (sim.sums().max_overlap * sim.sums().sum_fn * (1.0 + mu_term) + q.kinetic);
   const double kinetic_max = 2.0 * kRunaway * e0;  // q.kinetic is twice the kinetic energy
   auto blown_up = [&] { return !(q.kinetic <= kinetic_max) || !(q.max_f2 < kInfinity) || !(q.max_t2 < kInfinity); };
-  auto finish = [&](const char* why) {
+  auto finish = [&](core::Termination why) {
     const ContactSums& c = sim.sums();
     rep.termination = why;
     rep.steps = step;
     rep.max_dt = max_dt;
     rep.rebuilds = sim.rebuilds() - rebuilds0;
+    rep.rebuild_s = sim.rebuild_seconds() - rebuild_s0;
     rep.mean_fn = c.mean_fn();
     rep.mean_overlap = c.mean_overlap();
     rep.max_overlap = c.max_overlap;
@@ -211,26 +213,26 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
   for (;;) {
     const ContactSums& c = sim.sums();
     const double fn = c.mean_fn();
-    if (blown_up() || !std::isfinite(c.sum_fn) || !std::isfinite(c.sum_overlap)) return finish("blown_up");
+    if (blown_up() || !std::isfinite(c.sum_fn) || !std::isfinite(c.sum_overlap)) return finish(core::Termination::blown_up);
     const bool few_contacts = 2.0 * static_cast<double>(c.n_contacts) <
                               o.unjammed_coordination * static_cast<double>(sim.size());
     if (c.n_contacts == 0 || c.max_overlap <= o.unjammed_overlap ||
         (few_contacts && c.mean_overlap() <= o.unjammed_mean_overlap)) {
       // Unjammed: no forces left to balance. Without contacts, wait for the motion to stop.
-      if (c.n_contacts > 0 || q.kinetic <= 1e-30 * static_cast<double>(sim.size())) return finish("unjammed");
+      if (c.n_contacts > 0 || q.kinetic <= 1e-30 * static_cast<double>(sim.size())) return finish(core::Termination::unjammed);
     } else if (fn > 0.0) {
       const double lim = o.tol * fn;
       // A squared limit below the smallest normal double cannot be resolved (kn or tol far
       // out of scale): never "converged" on an underflow, the relaxation runs to max_steps.
       const bool resolvable = lim * lim >= std::numeric_limits<double>::min();
-      if (resolvable && q.max_f2 <= lim * lim && q.max_t2 <= lim * lim) return finish("converged");
+      if (resolvable && q.max_f2 <= lim * lim && q.max_t2 <= lim * lim) return finish(core::Termination::converged);
       const double coarse = o.overshoot_tol * fn;
       if (c.mean_overlap() > o.overshoot_overlap && q.max_f2 <= coarse * coarse && q.max_t2 <= coarse * coarse)
-        return finish("overshoot");
+        return finish(core::Termination::overshoot);
     }
-    if (step >= o.max_steps) return finish("max_steps");
+    if (step >= o.max_steps) return finish(core::Termination::max_steps);
     if ((step & 255) == 0) {
-      if (o.stop && o.stop->load(std::memory_order_relaxed)) return finish("interrupted");
+      if (o.stop && o.stop->load(std::memory_order_relaxed)) return finish(core::Termination::interrupted);
       if (o.on_tick && step > 0) o.on_tick(step, sim.sums());
     }
 
@@ -422,7 +424,7 @@ MdReport md_impl(Simulation& sim, double dt, std::int64_t n_steps) {
       if (k % kMdBlowUpCheck == 0 && !md_state_ok(sim, dt)) {
         // a non-finite state would feed the neighbour list NaN positions (docs/engine.md, Limits)
         r.steps = k;
-        r.termination = "blown_up";
+        r.termination = core::Termination::blown_up;
         break;
       }
       gov.begin_step();
@@ -431,9 +433,9 @@ MdReport md_impl(Simulation& sim, double dt, std::int64_t n_steps) {
       if (k + 1 < n_steps) moved = md_pass<Rot>(sim, dt);
       gov.end_step(rebuilt);
     }
-    if (r.termination == "completed") {
+    if (r.termination == core::Termination::completed) {
       post_step<Rot>(sim, dt, 0.0, blocks);
-      if (!md_state_ok(sim, dt)) r.termination = "blown_up";
+      if (!md_state_ok(sim, dt)) r.termination = core::Termination::blown_up;
     }
   }
   r.rebuilds = sim.rebuilds() - rebuilds0;

@@ -1,3 +1,4 @@
+#include "jamkit/core/timer.hpp"
 #include "jamkit/engine/simulation.hpp"
 
 #include <algorithm>
@@ -220,7 +221,7 @@ namespace {
 template <class Normal, class Tangential, class Damping>
 void run_kernel(Simulation& s, double dt) {
   const core::ContactParams& c = s.contact();
-  ContactLaw<Normal, Tangential, Damping> law{};
+  PairLaw<Normal, Tangential, Damping> law{};
   law.normal.kn = c.kn;
   if constexpr (Tangential::needs_history) {
     law.tangential.kt = c.kt_over_kn * c.kn;
@@ -344,6 +345,25 @@ void Simulation::rebuild() { build_pairs(nullptr); }
 
 void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) {
   ++rebuilds_;
+  const auto t0 = core::Clock::now();
+  const CellSort cs = sort_into_cells();
+  // The previous list stays until its histories have been carried over.
+  std::vector<std::int32_t> prev_start, prev_j;
+  std::vector<double> prev_hx, prev_hy;
+  if (frictional_ && hist == nullptr) {
+    prev_start.swap(istart_), prev_j.swap(pj_), prev_hx.swap(hx_), prev_hy.swap(hy_);
+  }
+
+  list_pairs(cs);
+  set_blocks(cs);
+  carry_histories(hist, cs, prev_start, prev_j, prev_hx, prev_hy);
+  const std::size_t nb = block_first_.size() - 1;
+  block_fn_.assign(nb, 0.0), block_ov_.assign(nb, 0.0), block_max_.assign(nb, 0.0);
+  block_nc_.assign(nb, 0);
+  rebuild_s_ += core::seconds_since(t0);
+}
+
+Simulation::CellSort Simulation::sort_into_cells() {
   const std::size_t n = size();
   // The displacements are folded into the wrapped positions (rounded there once per build).
   for (std::size_t k = 0; k < n; ++k) {
@@ -358,8 +378,11 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
   // At most kMaxCellsPerParticle cells per particle (a packing has about one; a dilute start
   // at phi0 = 0.01 about 40): larger cells beyond that, so a box far larger than its particles
   // costs no memory. The bound does not bind for packings near jamming (same cells, same bits).
-  int ncx = cell_count(box_.lx / cutoff_cell, n);
-  int ncy = cell_count(box_.ly / cutoff_cell, n);
+  CellSort cs;
+  int& ncx = cs.ncx;
+  int& ncy = cs.ncy;
+  ncx = cell_count(box_.lx / cutoff_cell, n);
+  ncy = cell_count(box_.ly / cutoff_cell, n);
   const double max_cells = std::min(kMaxCellsPerParticle * static_cast<double>(n) + 64.0, 268435456.0);  // int32 cell ids
   if (static_cast<double>(ncx) * static_cast<double>(ncy) > max_cells) {
     const double f = std::sqrt(max_cells / (static_cast<double>(ncx) * static_cast<double>(ncy)));
@@ -368,14 +391,16 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
     if (static_cast<double>(ncx) * ncy > max_cells) ncx = std::max(3, static_cast<int>(max_cells / ncy));
     if (static_cast<double>(ncx) * ncy > max_cells) ncy = std::max(3, static_cast<int>(max_cells / ncx));
   }
-  const bool cells = ncx >= 3 && ncy >= 3;
+  cs.cells = ncx >= 3 && ncy >= 3;
 
   // old_of[k]: the internal index particle k had before this build (for the histories).
-  std::vector<std::int32_t> old_of(n);
+  std::vector<std::int32_t>& old_of = cs.old_of;
+  old_of.resize(n);
   for (std::size_t k = 0; k < n; ++k) old_of[k] = static_cast<std::int32_t>(k);
-  std::vector<std::int32_t> cell_start;
-  std::vector<std::int32_t> cell_of(n, 0);
-  if (cells) {
+  std::vector<std::int32_t>& cell_start = cs.cell_start;
+  std::vector<std::int32_t>& cell_of = cs.cell_of;
+  cell_of.assign(n, 0);
+  if (cs.cells) {
     // Counting sort of the particles by cell (row-major), stable in the current order; then
     // every per-particle array is permuted so that cells (and rows) are contiguous.
     const double wx = box_.lx / ncx, wy = box_.ly / ncy;
@@ -401,13 +426,14 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
     permute(radius), permute(inv_mass), permute(inv_inertia), permute(label), permute(cell_of);
   }
 
-  // The previous list stays until its histories have been carried over.
-  std::vector<std::int32_t> prev_start, prev_j;
-  std::vector<double> prev_hx, prev_hy;
-  if (frictional_ && hist == nullptr) {
-    prev_start.swap(istart_), prev_j.swap(pj_), prev_hx.swap(hx_), prev_hy.swap(hy_);
-  }
+  return cs;
+}
 
+void Simulation::list_pairs(const CellSort& cs) {
+  const std::size_t n = size();
+  const int ncx = cs.ncx, ncy = cs.ncy;
+  const std::vector<std::int32_t>& cell_start = cs.cell_start;
+  const std::vector<std::int32_t>& cell_of = cs.cell_of;
   // Reserve a little more than the last list held: capacity stays close to the size.
   const std::size_t expect = pi_.size() + pi_.size() / 16 + 64;
   pi_.clear(), pj_.clear(), cx_.clear(), cy_.clear();
@@ -423,7 +449,7 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
       pi_.push_back(i), pj_.push_back(j), cx_.push_back(dx), cy_.push_back(dy);
     }
   };
-  if (cells) {
+  if (cs.cells) {
     // Particle i (row cy) takes the partners j of its own row with j > i and all partners of
     // the next row (cy + 1 mod ncy): each pair once (ncy >= 3 makes "next row" one-sided).
     for (std::size_t i = 0; i < n; ++i) {
@@ -450,10 +476,18 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
   const std::size_t np = pi_.size();
   istart_[n] = static_cast<std::int32_t>(np);
 
+}
+
+void Simulation::set_blocks(const CellSort& cs) {
+  const std::size_t n = size();
+  const std::size_t np = pi_.size();
+  const int ncx = cs.ncx, ncy = cs.ncy;
+  const std::vector<std::int32_t>& cell_start = cs.cell_start;
+  const std::vector<std::int32_t>& cell_of = cs.cell_of;
   // Blocks: one per cell row; the B part of row cy + 1 (mod ncy) is written by row cy's block.
   block_first_.clear(), block_next_first_.clear();
   jslot_.resize(np);
-  if (cells) {
+  if (cs.cells) {
     for (int cy = 0; cy <= ncy; ++cy) block_first_.push_back(cell_start[static_cast<std::size_t>(cy * ncx)]);
     for (int cy = 0; cy < ncy; ++cy) {
       const int ny = (cy + 1) % ncy;
@@ -472,6 +506,13 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
   acc_x_.assign(2 * n, 0.0), acc_y_.assign(2 * n, 0.0);
   acc_t_.assign(frictional_ ? 2 * n : 0, 0.0);
 
+}
+
+void Simulation::carry_histories(const std::vector<KeyedHistory>* hist, const CellSort& cs,
+                                 const std::vector<std::int32_t>& prev_start, const std::vector<std::int32_t>& prev_j,
+                                 const std::vector<double>& prev_hx, const std::vector<double>& prev_hy) {
+  const std::size_t np = pi_.size();
+  const std::vector<std::int32_t>& old_of = cs.old_of;
   hx_.assign(frictional_ ? np : 0, 0.0);
   hy_.assign(frictional_ ? np : 0, 0.0);
   if (frictional_ && hist != nullptr && !hist->empty()) {
@@ -505,9 +546,6 @@ void Simulation::build_pairs(const std::vector<Simulation::KeyedHistory>* hist) 
       if (!find(oi, oj, 1.0)) find(oj, oi, -1.0);
     }
   }
-  const std::size_t nb = block_first_.size() - 1;
-  block_fn_.assign(nb, 0.0), block_ov_.assign(nb, 0.0), block_max_.assign(nb, 0.0);
-  block_nc_.assign(nb, 0);
 }
 
 std::size_t Simulation::memory_bytes() const {

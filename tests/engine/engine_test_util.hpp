@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "jamkit/core/random.hpp"
 #include "jamkit/core/packing.hpp"
 #include "jamkit/core/scene.hpp"
 #include "jamkit/engine/placement.hpp"
@@ -52,7 +53,7 @@ inline core::Packing overlapping_packing(int n, double phi, std::uint64_t seed, 
 
 // Random velocities and spins in [-a, a), seeded.
 inline void random_velocities(core::Packing& p, double a, std::uint64_t seed) {
-  engine::SplitMix64 rng(seed);
+  core::SplitMix64 rng{seed};
   const std::size_t n = p.size();
   p.vx.resize(n), p.vy.resize(n), p.omega.resize(n);
   for (std::size_t k = 0; k < n; ++k) {

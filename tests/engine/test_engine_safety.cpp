@@ -36,7 +36,7 @@ core::Packing jammed(int n, double phi, std::uint64_t seed, double rmin, double 
   o.dt = 0.1;
   o.tol = 1e-10;
   o.max_steps = 400000;
-  REQUIRE(engine::relax(s, o).termination == "converged");
+  REQUIRE(engine::relax(s, o).termination == core::Termination::converged);
   return s.to_packing();
 }
 
@@ -112,25 +112,25 @@ TEST_CASE("run_md stops at a blow-up and says so instead of integrating NaN", "[
   SECTION("a healthy run completes every step") {
     engine::Simulation s(p, c);
     const engine::MdReport r = engine::run_md(s, 0.05, 300);
-    CHECK(r.termination == "completed");
+    CHECK(r.termination == core::Termination::completed);
     CHECK(r.steps == 300);
   }
   SECTION("a non-finite velocity is caught before the first step") {
     engine::Simulation s(p, c);
     s.vx[7] = kNaN;
     const engine::MdReport r = engine::run_md(s, 0.05, 300);
-    CHECK(r.termination == "blown_up");
+    CHECK(r.termination == core::Termination::blown_up);
     CHECK(r.steps == 0);
   }
   SECTION("a runaway disk (moving more than its radius per step) is caught, and so is one that turns up later") {
     engine::Simulation s(p, c);
-    REQUIRE(engine::run_md(s, 0.05, 100).termination == "completed");
+    REQUIRE(engine::run_md(s, 0.05, 100).termination == core::Termination::completed);
     s.vy[5] = 25.0;  // |v| dt = 1.25 > r = 1: finite, but it would pass through its neighbours
     const engine::MdReport r = engine::run_md(s, 0.05, 1000);
-    CHECK(r.termination == "blown_up");
+    CHECK(r.termination == core::Termination::blown_up);
     CHECK(r.steps == 0);
     s.vy[5] = 15.0;  // |v| dt = 0.75 < r: runs
-    CHECK(engine::run_md(s, 0.05, 10).termination == "completed");
+    CHECK(engine::run_md(s, 0.05, 10).termination == core::Termination::completed);
   }
 }
 
@@ -243,7 +243,7 @@ TEST_CASE("strong damping and soft contacts: the run completes (was heap corrupt
     core::RunWriter w = core::RunWriter::create(dir.file("soft.h5"), s.text, core::Provenance::current(3));
     const engine::GenerateReport g = engine::generate(s, w, engine::GenerateStart::from_scene(s), {});
     INFO(c << ": " << g.termination << " " << g.failure << ", " << g.md_steps << " MD steps");
-    CHECK(g.termination == "target_reached");
+    CHECK(g.termination == core::Termination::target_reached);
     CHECK(g.max_steps_states == 0);
     CHECK(g.max_residual <= 1e-8);
   }
@@ -259,7 +259,7 @@ TEST_CASE("a blow-up stops the relaxation at once with \"blown_up\"", "[engine][
     o.max_steps = 100000;
     const engine::RelaxReport r = engine::relax(s, o);
     INFO("dt " << dt << ": " << r.termination << " after " << r.steps);
-    CHECK(r.termination == "blown_up");
+    CHECK(r.termination == core::Termination::blown_up);
     CHECK(r.steps < 1000);
   }
 }
@@ -298,7 +298,7 @@ TEST_CASE("kn = 1e308 or 1e-308: never a converged state with a non-finite resid
     engine::RelaxOptions o;
     o.dt = 1e-155;
     const engine::RelaxReport r = engine::relax(s, o);
-    CHECK(r.termination == "blown_up");
+    CHECK(r.termination == core::Termination::blown_up);
   }
   {
     core::ContactParams c = test::contact(core::ContactLaw::linear, 0.5, 0.5, 0.25);
@@ -308,7 +308,7 @@ TEST_CASE("kn = 1e308 or 1e-308: never a converged state with a non-finite resid
     o.dt = 1e150;
     o.max_steps = 50;
     const engine::RelaxReport r = engine::relax(s, o);
-    CHECK(r.termination != "converged");
+    CHECK(r.termination != core::Termination::converged);
   }
   test::TempDir dir;
   for (const char* kn : {"1e308", "1e-308"}) {
@@ -460,7 +460,7 @@ TEST_CASE("protocol guards: a box compressed below the nearest-image rule and re
     core::RunWriter w = core::RunWriter::create(dir.file("three.h5"), s.text, core::Provenance::current(3));
     const engine::GenerateReport r = engine::generate(s, w, start, {});
     INFO(r.failure);
-    CHECK(r.termination == "box_too_small");
+    CHECK(r.termination == core::Termination::box_too_small);
     CHECK(r.failure.find("nearest-image rule") != std::string::npos);
     CHECK(r.relaxations < 100);
   }
@@ -543,13 +543,13 @@ max_relax_steps = {}
             CHECK((in.termination == "converged" || in.termination == "max_steps"));
             if (in.termination == "converged") CHECK(in.max_residual <= s.protocol.tol);
           }
-          if (r.termination == "target_reached") {
+          if (r.termination == core::Termination::target_reached) {
             ++completed;
             CHECK(r.failure.empty());
           } else {
             ++failed;
-            const bool known = r.termination == "blown_up" || r.termination == "no_progress" ||
-                               r.termination == "box_too_small" || r.termination == "phi_cap";
+            const bool known = r.termination == core::Termination::blown_up || r.termination == core::Termination::no_progress ||
+                               r.termination == core::Termination::box_too_small || r.termination == core::Termination::phi_cap;
             CHECK(known);
             CHECK(!r.failure.empty());
           }

@@ -160,7 +160,7 @@ TEST_CASE("very large friction and kt/kn = 1: relaxation balances forces and tor
   o.max_steps = 400000;
   const engine::RelaxReport r = engine::relax(s, o);
   INFO("relaxer " << core::to_string(method) << ": " << r.termination << " after " << r.steps << " steps");
-  REQUIRE(r.termination == "converged");
+  REQUIRE(r.termination == core::Termination::converged);
   const Balance b = balance(s.to_packing(), 1e6);
   CHECK(b.force <= 10.0 * o.tol);
   CHECK(b.torque <= 10.0 * o.tol);
@@ -193,7 +193,7 @@ states_per_decade = 2
   core::RunWriter w = core::RunWriter::create(path, s.text, core::Provenance::current(s.system.seed));
   const engine::GenerateReport r = engine::generate(s, w, engine::GenerateStart::from_scene(s), {});
   INFO(contact << " " << protocol_extra << ": " << r.md_steps << " MD steps");
-  CHECK(r.termination == "target_reached");
+  CHECK(r.termination == core::Termination::target_reached);
   CHECK(r.max_steps_states == 0);
   core::RunReader reader(path);
   REQUIRE(reader.n_states() == 3);
@@ -244,7 +244,7 @@ TEST_CASE("Hertz near jamming: FIRE's step cap follows the softened contacts and
   o.tol = 1e-8;
   o.dt = 0.2 / std::sqrt(k / start.min_mass());
   const engine::RelaxReport r0 = engine::relax(start, o);
-  REQUIRE(r0.termination == "converged");
+  REQUIRE(r0.termination == core::Termination::converged);
   REQUIRE(r0.max_overlap < xi_ref / 256.0);  // so the gain is the full kMaxStiffnessGain
   start.compress_to(start.packing_fraction() * (1.0 + 2e-3));
   engine::RelaxReport r[2];
@@ -255,7 +255,7 @@ TEST_CASE("Hertz near jamming: FIRE's step cap follows the softened contacts and
     r[adaptive] = engine::relax(s, oa);
     INFO("mu " << mu << " adaptive " << adaptive << ": " << r[adaptive].termination << " after " << r[adaptive].steps
                << " steps, <xi_n> " << r[adaptive].mean_overlap << ", Nc " << r[adaptive].n_contacts);
-    REQUIRE(r[adaptive].termination == "converged");
+    REQUIRE(r[adaptive].termination == core::Termination::converged);
     CHECK(r[adaptive].max_force_residual <= o.tol);
   }
   const double usual = o.fire_dt_max * o.dt;

@@ -12,6 +12,7 @@
 #include "engine_test_util.hpp"
 #include "helpers.hpp"
 #include "jamkit/core/error.hpp"
+#include "jamkit/engine/threads.hpp"
 #include "jamkit/core/lammps_data.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/engine/protocol.hpp"
@@ -74,7 +75,7 @@ TEST_CASE("generate a tiny scene: relaxed jammed states with increasing mean ove
   const std::string path = dir.file("run.h5");
   const engine::GenerateReport r = run(s, path);
   INFO("mu = " << mu << ", law = " << law << ", relaxer = " << relaxer);
-  CHECK(r.termination == "target_reached");
+  CHECK(r.termination == core::Termination::target_reached);
   core::RunReader reader(path);
   REQUIRE(reader.n_states() == static_cast<std::size_t>(engine::expected_states(s)));
   double prev = 0.0;
@@ -111,7 +112,7 @@ TEST_CASE("a resumed run equals an uninterrupted one", "[engine][protocol]") {
     if (k == 1) stop = true;
   };
   const engine::GenerateReport r1 = run(s, part, o);
-  CHECK(r1.termination == "interrupted");
+  CHECK(r1.termination == core::Termination::interrupted);
   {
     core::RunReader reader(part);
     REQUIRE(reader.n_states() == 2);
@@ -119,7 +120,7 @@ TEST_CASE("a resumed run equals an uninterrupted one", "[engine][protocol]") {
     core::RunWriter w = core::RunWriter::open_existing(part);
     const engine::GenerateReport r2 =
         engine::generate(again, w, engine::GenerateStart::resume(reader.read_state(reader.n_states() - 1)), {});
-    CHECK(r2.termination == "target_reached");
+    CHECK(r2.termination == core::Termination::target_reached);
     // The cost below / above jamming is the whole run's, carried over from the file.
     CHECK(r2.search_md_steps == rf.search_md_steps);
     CHECK(r2.search_relaxations == rf.search_relaxations);
@@ -163,7 +164,7 @@ TEST_CASE("near-jamming states: relative criteria at mean overlap 1e-6", "[engin
   s.protocol.target_mean_overlap = 1e-6;
   const std::string path = dir.file("run.h5");
   const engine::GenerateReport r = run(s, path);
-  CHECK(r.termination == "target_reached");
+  CHECK(r.termination == core::Termination::target_reached);
   core::RunReader reader(path);
   REQUIRE(reader.n_states() == 1);
   const core::StoredState st = reader.read_state(0);
@@ -241,12 +242,12 @@ TEST_CASE("overshoot: a relaxation past the wanted overlap ends at the coarse re
   o.dt = engine::automatic_dt(s, sim.min_mass(), sim.max_radius());
   engine::Simulation full = sim;
   const engine::RelaxReport rf = engine::relax(full, o);
-  REQUIRE(rf.termination == "converged");
+  REQUIRE(rf.termination == core::Termination::converged);
   REQUIRE(rf.mean_overlap > 1e-3);
 
   o.overshoot_overlap = 0.5 * rf.mean_overlap;  // the state ends well above it: an overshoot
   const engine::RelaxReport ro = engine::relax(sim, o);
-  CHECK(ro.termination == "overshoot");
+  CHECK(ro.termination == core::Termination::overshoot);
   CHECK(ro.max_force_residual <= o.overshoot_tol);
   CHECK(ro.max_force_residual > o.tol);  // it stopped early, not at tol
   CHECK(ro.steps < rf.steps);
@@ -254,7 +255,7 @@ TEST_CASE("overshoot: a relaxation past the wanted overlap ends at the coarse re
 
   engine::Simulation again = full;  // a threshold above the end value changes nothing
   o.overshoot_overlap = 2.0 * rf.mean_overlap;
-  CHECK(engine::relax(again, o).termination == "converged");
+  CHECK(engine::relax(again, o).termination == core::Termination::converged);
 }
 
 TEST_CASE("first_state_max_overlap: the first jammed state is stored where it lands", "[engine][protocol]") {
@@ -264,7 +265,7 @@ TEST_CASE("first_state_max_overlap: the first jammed state is stored where it la
   s.protocol.target_mean_overlap = 1e-3;
   const std::string path = dir.file("run.h5");
   const engine::GenerateReport r = run(s, path);
-  CHECK(r.termination == "target_reached");
+  CHECK(r.termination == core::Termination::target_reached);
   core::RunReader reader(path);
   REQUIRE(reader.n_states() >= 1);
   const double window = std::pow(10.0, 0.25 / s.protocol.states_per_decade);
@@ -303,14 +304,46 @@ TEST_CASE("unjammed early by mean overlap and coordination; jammed packings are 
   early.unjammed_mean_overlap = 1e-7;
   early.unjammed_coordination = 2.4;
   const engine::RelaxReport fast = relax_at(0.72, early);
-  REQUIRE(strict.termination == "unjammed");
+  REQUIRE(strict.termination == core::Termination::unjammed);
   CHECK(strict.max_overlap <= 1e-9);
-  CHECK(fast.termination == "unjammed");
+  CHECK(fast.termination == core::Termination::unjammed);
   CHECK(fast.mean_overlap <= 1e-7);
   CHECK(2.0 * static_cast<double>(fast.n_contacts) < 2.4 * 64.0);
   CHECK(fast.steps <= strict.steps);
   // Above jamming the criterion must not fire: the packing relaxes to tol.
   const engine::RelaxReport jammed = relax_at(0.86, early);
-  CHECK(jammed.termination == "converged");
+  CHECK(jammed.termination == core::Termination::converged);
   CHECK(jammed.max_force_residual <= 1e-8);
+}
+
+TEST_CASE("the generate report says what was asked against what was used and where the seconds went",
+          "[engine][protocol][report]") {
+  test::TempDir dir;
+  const core::Scene s = core::parse_scene(tiny_scene(0.5, "linear", 1e-5, "fire"), "tiny.toml");
+  engine::GenerateOptions o;
+  o.threads_given = 1;
+  const engine::GenerateReport r = run(s, dir.file("run.h5"), o);
+  REQUIRE(r.termination == core::Termination::target_reached);
+  CHECK(r.tol_given == s.protocol.tol);
+  CHECK(r.tol_used == s.protocol.tol);
+  CHECK(r.relaxer == "fire");
+  CHECK(r.threads_given == 1);
+  CHECK(r.threads_max == engine::max_threads());
+  CHECK_FALSE(r.threads_used.empty());
+  // Per-phase seconds: neighbour lists are part of relaxation; relaxation and writing are part
+  // of the wall time; the rebuilds are counted (the compressions of the tiny run move disks).
+  CHECK(r.rebuilds > 0);
+  CHECK(r.rebuild_s >= 0.0);
+  CHECK(r.rebuild_s <= r.relax_s);
+  CHECK(r.relax_s + r.write_s <= r.wall_s);
+  CHECK(r.search_md_steps + r.above_md_steps == r.md_steps);
+  // The two text forms carry the same numbers.
+  const std::string brief = r.brief(), full = r.full();
+  CHECK(brief.find(fmt::format("{} states ({} new)", r.states_total, r.states_stored)) != std::string::npos);
+  CHECK(brief.find(fmt::format("{} MD steps", r.md_steps)) != std::string::npos);
+  CHECK(full.find("termination: target_reached") != std::string::npos);
+  CHECK(full.find("asked / used: tol 1e-08 / 1e-08; relaxer fire") != std::string::npos);
+  CHECK(full.find(fmt::format("neighbour-list rebuilds {}", r.rebuilds)) != std::string::npos);
+  CHECK(full.find(fmt::format("below jamming (to the first stored state): {} relaxations, {} MD steps",
+                              r.search_relaxations, r.search_md_steps)) != std::string::npos);
 }

@@ -21,9 +21,9 @@
 #include <string>
 #include <vector>
 
-namespace jamkit::core {
+#include "jamkit/core/constants.hpp"  // kNaN
 
-inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();  // the one NaN constant
+namespace jamkit::core {
 
 struct Vec2 {
   double x = 0.0;

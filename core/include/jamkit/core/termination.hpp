@@ -9,6 +9,7 @@
 #pragma once
 
 #include <optional>
+#include <ostream>
 #include <string>
 #include <string_view>
 
@@ -29,16 +30,20 @@ enum class Termination {
   max_steps,          // relaxation: MD step limit
   max_time,
   max_states,         // protocol: state limit
+  completed,          // MD run: the requested steps ran
   interrupted,        // SIGINT / SIGTERM: a clean stop, resumable
   // The problem, not the method.
   infeasible,         // the constraints admit no point
   unbounded,          // the objective is unbounded
   unjammed,           // relaxation: the packing lost its contacts (no force network)
   overshoot,          // protocol: the compression step passed the window
+  phi_cap,            // protocol: the packing fraction passed the densest possible state
+  box_too_small,      // protocol: the box would break the nearest-image rule
   too_few_degrees_of_freedom,
   invalid_problem,    // sizes inconsistent, NaN in the data, bounds crossed
   // Failures of the method.
   no_progress,        // the iteration could not decrease its merit function
+  blown_up,           // dynamics: non-finite or runaway forces or kinetic energy
   evaluation_failed,  // a callback returned false or a non-finite value
   null_space_too_large,  // rank: the requested null-space basis would not fit in memory
   failed,             // any other failure of a backend (its message says which)
@@ -59,14 +64,18 @@ constexpr const char* termination_name(Termination t) {
     case Termination::max_steps: return "max_steps";
     case Termination::max_time: return "max_time";
     case Termination::max_states: return "max_states";
+    case Termination::completed: return "completed";
     case Termination::interrupted: return "interrupted";
     case Termination::infeasible: return "infeasible";
     case Termination::unbounded: return "unbounded";
     case Termination::unjammed: return "unjammed";
     case Termination::overshoot: return "overshoot";
+    case Termination::phi_cap: return "phi_cap";
+    case Termination::box_too_small: return "box_too_small";
     case Termination::too_few_degrees_of_freedom: return "too_few_degrees_of_freedom";
     case Termination::invalid_problem: return "invalid_problem";
     case Termination::no_progress: return "no_progress";
+    case Termination::blown_up: return "blown_up";
     case Termination::evaluation_failed: return "evaluation_failed";
     case Termination::null_space_too_large: return "null_space_too_large";
     case Termination::failed: return "failed";
@@ -77,6 +86,8 @@ constexpr const char* termination_name(Termination t) {
 
 // The JSON name (a std::string, so that comparisons with literals compare text).
 inline std::string to_string(Termination t) { return termination_name(t); }
+// The same name on a stream (logs, test messages).
+inline std::ostream& operator<<(std::ostream& os, Termination t) { return os << termination_name(t); }
 
 // The enumerator whose to_string is `name` (nullopt for any other text).
 inline std::optional<Termination> parse_termination(std::string_view name) {

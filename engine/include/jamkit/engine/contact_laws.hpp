@@ -2,7 +2,7 @@
 // damping) and evaluated in one templated force loop (engine/src/simulation.cpp): no virtual
 // call per contact, no header per combination. Physics in docs/engine.md.
 //
-//   using Law = ContactLaw<LinearNormal, CoulombSpring, ViscousDamping>;
+//   using Law = PairLaw<LinearNormal, CoulombSpring, ViscousDamping>;
 //   Law law{{kn}, {kt, mu}, {gamma_n, gamma_t}};
 //   // the loop asks Law::needs_history, Law::damped at compile time
 //
@@ -78,7 +78,7 @@ struct ViscousDamping {
 };
 
 template <class Normal, class Tangential, class Damping>
-struct ContactLaw {
+struct PairLaw {
   Normal normal;
   Tangential tangential;
   Damping damping;

@@ -58,17 +58,20 @@ struct GenerateOptions {
   // Called during relaxations (every 256 MD steps) and after each: progress display.
   std::function<void(const ProtocolProgress&)> on_progress;
   SimulationOptions simulation;             // neighbour-list skin, spatial sorting
+  // What the caller asked for --threads (-1: not said); reported next to what was used
+  // (GenerateReport::threads_*). The thread count itself is set by set_max_threads.
+  int threads_given = -1;
   double coarse_phi_step = 0.02;            // initial step in phi while unjammed; halved near jamming
 };
 
 struct GenerateReport {
-  // "target_reached", "interrupted", "max_states", or a failure (exit 3, `failure` says why):
-  // "blown_up" (a relaxation's forces or kinetic energy went non-finite or ran away),
+  // target_reached, interrupted, max_states, or a failure (exit 3, `failure` says why):
+  // blown_up (a relaxation's forces or kinetic energy went non-finite or ran away),
   // "phi_cap" (the packing fraction passed max_packing_fraction), "box_too_small" (a
   // compression would make the box narrower than the nearest-image rule allows),
   // "no_progress" (kMaxStuckRelaxations relaxations in a row hit max_relax_steps, or
   // kMaxRelaxationsPerState relaxations without a stored state)
-  std::string termination;
+  core::Termination termination = core::Termination::not_run;  // core::to_string: the JSON name
   std::string failure;              // one line for the user on a failure: what, where, the likely key
   std::int64_t states_stored = -1;  // by this invocation
   std::int64_t states_total = -1;   // in the run file
@@ -89,6 +92,21 @@ struct GenerateReport {
   double search_s = core::kNaN;
   std::int64_t above_relaxations = -1, above_md_steps = -1;
   double above_s = core::kNaN;
+  // What was asked against what was used, and where the seconds went (this invocation).
+  double tol_given = core::kNaN;     // protocol.tol of the scene
+  double tol_used = core::kNaN;      // the relaxations' tolerance
+  std::string relaxer;               // protocol.relaxer used ("fire", "damped")
+  int threads_given = -1;            // GenerateOptions::threads_given
+  int threads_max = -1;              // the most the run could use (max_threads())
+  std::string threads_used;          // how the MD steps were shared out (describe_team_steps())
+  std::int64_t rebuilds = -1;        // neighbour-list rebuilds in the relaxations
+  double rebuild_s = core::kNaN;     // their wall seconds (part of relax_s)
+
+  // One line: states, final <xi_n>, MD steps, seconds, max residual against tol (the CLI's
+  // summary). And the full form (the CLI's -v): termination, asked against used, the cost
+  // below and above jamming, per-phase seconds.
+  std::string brief() const;
+  std::string full() const;
 };
 
 GenerateReport generate(const core::Scene& scene, core::RunWriter& writer, GenerateStart start,
@@ -121,7 +139,7 @@ double max_packing_fraction(const core::Scene& scene, double min_radius);
 double bytes_per_particle(const core::Scene& scene);
 double available_memory_bytes();
 
-// No-progress guard of the compression loop (GenerateReport::termination "no_progress").
+// No-progress guard of the compression loop (GenerateReport::termination no_progress).
 inline constexpr int kMaxStuckRelaxations = 3;
 inline constexpr int kMaxRelaxationsPerState = 2000;
 

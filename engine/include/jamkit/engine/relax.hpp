@@ -5,7 +5,7 @@
 //
 //   engine::RelaxOptions o;  o.tol = 1e-8;  o.dt = engine::automatic_dt(sim, scene);
 //   engine::RelaxReport r = engine::relax(sim, o);
-//   if (r.termination == "converged") ...
+//   if (r.termination == core::Termination::converged) ...
 //
 // Methods (docs/engine.md): FIRE (Bitzek et al., PRL 97, 170201 (2006), with the FIRE 2.0
 // modifications of Guenole et al., Comput. Mater. Sci. 175, 109584 (2020)) over translational
@@ -21,6 +21,7 @@
 
 #include "jamkit/core/packing.hpp"
 #include "jamkit/core/scene.hpp"
+#include "jamkit/core/termination.hpp"
 #include "jamkit/engine/simulation.hpp"
 
 namespace jamkit::engine {
@@ -59,12 +60,13 @@ struct RelaxOptions {
 };
 
 struct RelaxReport {
-  // "converged", "unjammed", "overshoot", "max_steps", "interrupted", or "blown_up": a force or
+  // converged, unjammed, overshoot, max_steps, interrupted, or blown_up: a force or
   // kinetic-energy sum went non-finite or the kinetic energy exceeded kRunaway times the start's
-  // energy (the state is then garbage: never store it)
-  std::string termination;
+  // energy (the state is then garbage: never store it). core::to_string gives the JSON name.
+  core::Termination termination = core::Termination::not_run;
   std::int64_t steps = -1;             // MD steps taken
   std::int64_t rebuilds = -1;          // neighbour-list rebuilds during the relaxation
+  double rebuild_s = core::kNaN;       // wall seconds of those rebuilds (part of wall_s)
   double max_dt = core::kNaN;          // the largest step taken (FIRE grows it; stiffness_overlap)
   double max_force_residual = core::kNaN;   // max_i |F_i| / <fn> at the end
   double max_torque_residual = core::kNaN;  // max_i |tau_i| / (r_i <fn>) at the end
@@ -139,10 +141,10 @@ struct MdReport {
   std::int64_t steps = -1;  // steps run (fewer than asked when blown up)
   std::int64_t rebuilds = -1;
   double wall_s = core::kNaN;
-  // "completed", or "blown_up": a position or velocity went non-finite or a disk moved more
+  // completed, or blown_up: a position or velocity went non-finite or a disk moved more
   // than the smallest radius in one step (checked every kMdBlowUpCheck steps and after the
   // last; the run stops at the first check that fails).
-  std::string termination = "completed";
+  core::Termination termination = core::Termination::completed;
 };
 inline constexpr std::int64_t kMdBlowUpCheck = 64;
 MdReport run_md(Simulation& sim, double dt, std::int64_t n_steps);

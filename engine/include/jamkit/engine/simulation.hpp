@@ -85,6 +85,7 @@ class Simulation {
   bool rebuild_if_moved(double max_displacement2);
   void rebuild();
   std::int64_t rebuilds() const { return rebuilds_; }
+  double rebuild_seconds() const { return rebuild_s_; }  // wall seconds spent in neighbour-list builds
   std::size_t n_pairs() const { return pi_.size(); }
   // Bytes held by the simulation's arrays (capacities, not sizes), for the memory benchmark.
   std::size_t memory_bytes() const;
@@ -120,6 +121,19 @@ class Simulation {
   // Sorts particles along the cell grid (when enabled) and rebuilds the pair list; the
   // histories come from `hist` (constructor) or from the previous pair list (rebuild).
   void build_pairs(const std::vector<KeyedHistory>* hist);
+  // The stages of build_pairs: the cell grid and the particles sorted along it (old_of[k]: the
+  // index particle k had before), the pair list, the blocks of the force loop, the histories.
+  struct CellSort {
+    int ncx = 0, ncy = 0;
+    bool cells = false;  // at least 3 x 3 cells; otherwise all pairs
+    std::vector<std::int32_t> old_of, cell_start, cell_of;
+  };
+  CellSort sort_into_cells();
+  void list_pairs(const CellSort& cs);
+  void set_blocks(const CellSort& cs);
+  void carry_histories(const std::vector<KeyedHistory>* hist, const CellSort& cs,
+                       const std::vector<std::int32_t>& prev_start, const std::vector<std::int32_t>& prev_j,
+                       const std::vector<double>& prev_hx, const std::vector<double>& prev_hy);
   void assemble_forces();
 
   core::Box box_;
@@ -147,6 +161,7 @@ class Simulation {
   std::vector<std::int64_t> block_nc_;
   ContactSums sums_;
   std::int64_t rebuilds_ = 0;
+  double rebuild_s_ = 0.0;
 };
 
 }  // namespace jamkit::engine

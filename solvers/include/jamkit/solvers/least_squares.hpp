@@ -28,6 +28,7 @@
 // data, e.g. two parameters that only enter as a product).
 #pragma once
 
+#include "jamkit/core/constants.hpp"
 #include "jamkit/core/termination.hpp"
 
 #include <cstddef>
@@ -38,6 +39,8 @@
 #include <vector>
 
 namespace jamkit::solvers {
+
+using core::kNaN;
 
 struct ParameterBound {
   double lower = -std::numeric_limits<double>::infinity();
@@ -85,9 +88,9 @@ struct LeastSquaresReport {
   std::vector<double> covariance;       // n x n row-major, (J^T W J)^+ (see header comment)
   std::vector<double> standard_errors;  // sqrt(diag C); NaN where undetermined or at a bound
   std::vector<char> at_bound;           // per parameter: ended on a bound
-  double chi2 = std::numeric_limits<double>::quiet_NaN();          // sum w_i r_i^2 at the end
-  double chi2_initial = std::numeric_limits<double>::quiet_NaN();  // at the start
-  double chi2_reduced = std::numeric_limits<double>::quiet_NaN();  // chi2 / dof (NaN if dof = 0)
+  double chi2 = kNaN;          // sum w_i r_i^2 at the end
+  double chi2_initial = kNaN;  // at the start
+  double chi2_reduced = kNaN;  // chi2 / dof (NaN if dof = 0)
   long dof = -1;                      // n_residuals - n_parameters
   int iterations = -1;
   int residual_evaluations = -1;      // counts the callback calls, incl. finite differences

@@ -104,7 +104,7 @@ int set_blas_threads(int n);
 // first exception of a task or of a solver's set-up is rethrown after the loop.
 struct ParallelLpReport {
   int threads = 1;                    // threads used
-  double analyse_s = std::numeric_limits<double>::quiet_NaN();  // slowest symbolic analysis
+  double analyse_s = kNaN;  // slowest symbolic analysis
 };
 ParallelLpReport for_each_lp(const SparseMatrix& e, const std::vector<double>& b, const LpOptions& opt,
                              std::size_t n, int threads, const std::function<void(std::size_t, LpSolver&)>& task,

@@ -14,10 +14,12 @@
 #include <span>
 #include <vector>
 
+#include "jamkit/core/constants.hpp"
+
 namespace jamkit::solvers {
 
-// Sentinel of unfilled report fields.
-inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Sentinel of unfilled report fields: the project's one NaN.
+using core::kNaN;
 
 struct Triplet {
   std::int64_t row = -1;
