@@ -50,6 +50,9 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     network::NetworkOptions no;
     no.friction = o->in.mu;  // NaN: the state's own
     if (!std::isnan(o->in.mu)) no.friction_source = "--mu";
+    // A state without its own mu takes the stored scene's, as analyze does (one resolution rule).
+    if (std::isnan(no.friction) && std::isnan(s.packing.friction) && !s.scene_text.empty())
+      no.friction = resolve_friction(core::kNaN, s.packing, s.scene_text, s.source, &no.friction_source);
     no.mobilized_threshold = o->mobilized;
     no.rattler_min_contacts = o->rattler_min_contacts;
     network::RigidityOptions opt;

@@ -129,6 +129,7 @@ PackingInput read_packing_input(const PackingInputArgs& a) {
     if (k >= n)
       throw core::InputError(a.run, 0, "--state", std::to_string(k), fmt::format("must be < {} (states stored)", n));
     out.packing = reader.read_state(k).packing;
+    out.scene_text = reader.scene_text();
     out.source = a.run;
     out.state = static_cast<std::int64_t>(k);
     out.title = fmt::format("{} state {}", a.run, k);

@@ -71,6 +71,7 @@ struct PackingInput {
   std::string title;          // "run.h5 state 3" or "contacts.dump (LAMMPS, timestep 12200)"
   std::string lammps_atoms;   // LAMMPS input only
   std::int64_t lammps_timestep = -1;
+  std::string scene_text;     // the run's stored scene ("" for LAMMPS input or none stored)
 };
 PackingInput read_packing_input(const PackingInputArgs& a);
 

@@ -295,3 +295,33 @@ TEST_CASE("jamkit rigidity --clusters and analyze --rigidity --clusters: the lat
   for (const char* key : {"n_clusters", "largest_fraction", "floppy_modes", "independent_bonds"}) CHECK(ac[key] == c[key]);
   CHECK_FALSE(ac.contains("contact_cluster"));
 }
+
+TEST_CASE("jamkit rigidity and indeterminacy take mu from the stored scene when the state has none, as analyze does",
+          "[cli]") {
+  test::TempDir dir;
+  const std::string path = dir.file("nomu.h5");
+  {
+    auto w = core::RunWriter::create(path, "[contact]\nfriction = 0.5\n", core::Provenance::current(1));
+    core::Packing p = test::triangular_lattice(6, 6, 1e-3, 0.5);
+    p.friction = core::kNaN;  // no friction attribute: written before states carried it
+    core::StateInfo info;
+    info.mean_overlap = 1e-3;
+    w.append_state(p, info);
+  }
+  const auto a = test::run_jamkit("analyze " + path + " --state 0 --no-hist --no-fits --json " + dir.file("a.json"));
+  INFO(a.output);
+  REQUIRE(a.exit_code == 0);
+  const auto r = test::run_jamkit("rigidity " + path + " --state 0 --json " + dir.file("r.json"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const auto jr = nlohmann::json::parse(test::read_text(dir.file("r.json")));
+  CHECK(jr["friction"] == 0.5);
+  CHECK(jr["friction_source"] == "scene text");
+  CHECK(jr["frictional"]["rank"] == 106);  // the frictional variant, with the scene's mu
+  const auto i = test::run_jamkit("indeterminacy " + path + " --state 0 --contacts 2 --json " + dir.file("i.json"));
+  INFO(i.output);
+  REQUIRE(i.exit_code == 0);  // was exit 2: "not recorded in the run: give --mu"
+  const auto ji = nlohmann::json::parse(test::read_text(dir.file("i.json")));
+  CHECK(ji["friction"] == 0.5);
+  CHECK(ji["friction_source"] == "scene text");
+}
