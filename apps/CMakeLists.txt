@@ -9,6 +9,7 @@ add_library(jamkit_cli_support
   fit_json.cpp
   output_path.cpp
   packing_input.cpp
+  progress.cpp
   study_ensemble.cpp
 )
 add_library(jamkit::cli_support ALIAS jamkit_cli_support)

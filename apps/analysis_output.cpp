@@ -403,13 +403,13 @@ nlohmann::ordered_json analyze_state(const core::Packing& p, const core::StateIn
 RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_t>& states,
                         const network::NetworkOptions& net, const network::AnalysisOptions& opt,
                         double mu_override, bool histograms,
-                        core::Verbosity verbosity,
+                        apps::Verbosity verbosity,
                         const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state,
                         const network::RigidityOptions* rigidity,
                         const network::ClusterOptions* clusters) {
   RunAnalysis out;
   const std::string scene_text = run.scene_text();
-  core::Progress bar("analyze", states.size(), states.size() > 1 ? verbosity : core::Verbosity::quiet);
+  apps::Progress bar("analyze", states.size(), states.size() > 1 ? verbosity : apps::Verbosity::quiet);
   for (std::size_t q = 0; q < states.size(); ++q) {
     const std::size_t k = states[q];
     const core::StoredState s = run.read_state(k);

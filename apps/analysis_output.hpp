@@ -17,7 +17,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "jamkit/core/progress.hpp"
+#include "progress.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/network/analysis.hpp"
 #include "jamkit/network/clusters.hpp"
@@ -98,7 +98,7 @@ struct RunAnalysis {
 RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_t>& states,
                         const network::NetworkOptions& net, const network::AnalysisOptions& opt,
                         double mu_override, bool histograms,
-                        core::Verbosity verbosity,
+                        apps::Verbosity verbosity,
                         const std::function<void(std::size_t, const network::AnalysisReport&)>& on_state = {},
                         const network::RigidityOptions* rigidity = nullptr,
                         const network::ClusterOptions* clusters = nullptr);

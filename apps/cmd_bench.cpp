@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include "exit_code.hpp"
 #include "commands.hpp"
 #include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
@@ -109,13 +110,13 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
       return true;
     };
     if (blew_up(engine::run_md(sim, dt, o->warmup), "warm-up"))
-      return static_cast<int>(core::ExitCode::not_converged);
+      return static_cast<int>(apps::ExitCode::not_converged);
     // CPU time next to wall time: on a shared machine the wall time includes waiting for a core.
     const std::vector<std::int64_t> team0 = engine::team_steps();
     const std::clock_t c0 = std::clock();
     const engine::MdReport r = engine::run_md(sim, dt, o->steps);
     const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-    if (blew_up(r, "timed run")) return static_cast<int>(core::ExitCode::not_converged);
+    if (blew_up(r, "timed run")) return static_cast<int>(apps::ExitCode::not_converged);
     // Timed MD steps by team size (index 0 unused): the engine runs with fewer threads while
     // that is faster (docs/engine.md, Determinism and threads).
     std::string team_list;

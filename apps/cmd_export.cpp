@@ -363,7 +363,7 @@ Runner add_export(CLI::App& app, const GlobalOptions& g) {
       fs::remove_all(tmp, ec);
       throw;
     }
-    if (g.verbosity() != core::Verbosity::quiet) {
+    if (g.verbosity() != apps::Verbosity::quiet) {
       if (scene.contact.law == core::ContactLaw::hertz && scene.contact.friction > 0.0)
         fmt::print(stderr,
                    "export: note: contact.law = \"hertz\": LAMMPS gran/hertz/history's tangential force is "

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include "exit_code.hpp"
 #include "commands.hpp"
 #include "output_path.hpp"
 #include "resume_check.hpp"
@@ -88,7 +89,7 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     std::signal(SIGTERM, on_signal);
 
     const auto expected = static_cast<std::size_t>(engine::expected_states(scene));
-    core::Progress bar("generate", expected, g.verbosity());
+    apps::Progress bar("generate", expected, g.verbosity());
     struct Row {
       std::size_t k;
       double xi, phi, fn, res, tres;
@@ -141,7 +142,7 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     }
     if (!r.failure.empty()) {  // blown_up, phi_cap, box_too_small, no_progress (docs/engine.md, Limits)
       fmt::print(stderr, "jamkit generate: {} ({}) -> {}\n", r.failure, core::to_string(r.termination), path);
-      return static_cast<int>(core::ExitCode::not_converged);
+      return static_cast<int>(apps::ExitCode::not_converged);
     }
     fmt::print("generate: {} -> {}\n", r.brief(), path);
     fmt::print("threads: up to {} ({} CPUs available); {}\n", max_threads, engine::available_cpus(),
@@ -149,12 +150,12 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
     if (r.max_steps_states > 0) {
       fmt::print(stderr, "jamkit generate: {} stored states hit protocol.max_relax_steps = {} before reaching tol\n",
                  r.max_steps_states, scene.protocol.max_relax_steps);
-      return static_cast<int>(core::ExitCode::not_converged);
+      return static_cast<int>(apps::ExitCode::not_converged);
     }
     if (r.termination == core::Termination::max_states) {
       fmt::print(stderr, "jamkit generate: stopped at protocol.max_states = {} before the target <xi_n>\n",
                  scene.protocol.max_states);
-      return static_cast<int>(core::ExitCode::not_converged);
+      return static_cast<int>(apps::ExitCode::not_converged);
     }
     return 0;
   };

@@ -32,6 +32,7 @@
 
 #include <fmt/format.h>
 
+#include "exit_code.hpp"
 #include "commands.hpp"
 #include "output_path.hpp"
 #include "jamkit/core/error.hpp"
@@ -303,12 +304,12 @@ Runner add_import(CLI::App& app, const GlobalOptions& g) {
     if (at_cap > 0) {
       fmt::print(stderr, "jamkit import: {} stored states hit protocol.max_relax_steps = {} before reaching tol\n", at_cap,
                  scene.protocol.max_relax_steps);
-      return static_cast<int>(core::ExitCode::not_converged);
+      return static_cast<int>(apps::ExitCode::not_converged);
     }
     if (!log.end.empty() && log.end != "target_reached") {
       fmt::print(stderr, "jamkit import: LAMMPS stopped the protocol with \"{}\" (docs/engine.md, Limits) before the target\n",
                  log.end);
-      return static_cast<int>(core::ExitCode::not_converged);
+      return static_cast<int>(apps::ExitCode::not_converged);
     }
     return 0;
   };

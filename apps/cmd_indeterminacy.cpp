@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "exit_code.hpp"
 #include "analysis_output.hpp"
 #include "command_json.hpp"
 #include "commands.hpp"
@@ -90,11 +91,11 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
                                : e.field() == "threads" ? "--threads" : e.field();
       throw core::InputError("command line", 0, flag, e.value(), e.rule());
     }
-    core::Progress bar("indeterminacy", opt.contacts > 0 ? static_cast<std::size_t>(opt.contacts) : 0, g.verbosity());
+    apps::Progress bar("indeterminacy", opt.contacts > 0 ? static_cast<std::size_t>(opt.contacts) : 0, g.verbosity());
     const network::IndeterminacyReport r =
         network::analyze_indeterminacy(network::build_force_network(s.packing, no), opt, [&bar](std::size_t done, std::size_t) { bar.update(done); });
     bar.finish(fmt::format("{} contacts", r.n_sampled));
-    if (g.verbosity() != core::Verbosity::quiet) {
+    if (g.verbosity() != apps::Verbosity::quiet) {
       fmt::print("{}: N' = {}, Nc = {}, mu = {}, {} contacts sampled (seed {}), {} failed\n", s.title,
                  r.n_nonrattlers, r.n_contacts, r.friction, r.n_sampled, r.seed, r.n_failed);
       fmt::print("observed state: |Af|/|f| = {:.2e}, Coulomb excess {:.2e}, distance {:.2e} ({}; balance and "
@@ -129,7 +130,7 @@ Runner add_indeterminacy(CLI::App& app, const GlobalOptions& g) {
     if (r.n_failed > 0) {
       fmt::print(stderr, "jamkit indeterminacy: {} of {} ranges not solved{}\n", r.n_failed, r.n_sampled,
                  r.admissible_set_empty ? " (no admissible force state has the observed stress)" : "");
-      return static_cast<int>(core::ExitCode::not_converged);
+      return static_cast<int>(apps::ExitCode::not_converged);
     }
     return 0;
   };

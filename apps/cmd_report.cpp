@@ -22,12 +22,13 @@
 
 #include <fmt/format.h>
 
+#include "exit_code.hpp"
 #include "analysis_output.hpp"
 #include "commands.hpp"
 #include "output_path.hpp"
 #include "packing_input.hpp"
 #include "jamkit/core/error.hpp"
-#include "jamkit/core/progress.hpp"
+#include "progress.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/core/scene.hpp"
 #include "jamkit/core/vtk.hpp"
@@ -219,9 +220,9 @@ int run_study_report(const ReportOptions& o, const GlobalOptions& g) {
   std::fflush(stdout);
   const int rc = run_program(args);
   if (rc == 0) return 0;
-  if (rc == 2) return static_cast<int>(core::ExitCode::bad_input);
+  if (rc == 2) return static_cast<int>(apps::ExitCode::bad_input);
   fmt::print(stderr, "jamkit report: the study plotting script failed (exit code {}): {}\n", rc, script);
-  return static_cast<int>(core::ExitCode::internal_error);
+  return static_cast<int>(apps::ExitCode::internal_error);
 }
 
 int run_report(const ReportOptions& o, const GlobalOptions& g) {
@@ -263,7 +264,7 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
 
   if (o.vtk) {
     core::VtkSeriesWriter vtk((dir / "vtk").string(), {});
-    core::Progress bar("vtk", run.n_states(), g.verbosity());
+    apps::Progress bar("vtk", run.n_states(), g.verbosity());
     for (std::size_t k = 0; k < run.n_states(); ++k) {
       auto s = run.read_state(k);
       s.packing.friction = friction_of(run, s.packing);
@@ -303,9 +304,9 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
   std::fflush(stdout);  // our lines first, then the script's
   const int rc = run_program(args);
   if (rc == 0) return 0;
-  if (rc == 2) return static_cast<int>(core::ExitCode::bad_input);  // the script said why
+  if (rc == 2) return static_cast<int>(apps::ExitCode::bad_input);  // the script said why
   fmt::print(stderr, "jamkit report: the plotting script failed (exit code {}): {}\n", rc, args[1]);
-  return static_cast<int>(core::ExitCode::internal_error);
+  return static_cast<int>(apps::ExitCode::internal_error);
 }
 
 }  // namespace

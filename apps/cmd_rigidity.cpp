@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "exit_code.hpp"
 #include "analysis_output.hpp"
 #include "command_json.hpp"
 #include "commands.hpp"
@@ -70,7 +71,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     const network::RigidityReport r = network::analyze_rigidity(net, opt);
     network::ClusterReport cl;
     if (o->clusters) cl = network::rigid_clusters(net, {});
-    if (g.verbosity() != core::Verbosity::quiet) {
+    if (g.verbosity() != apps::Verbosity::quiet) {
       fmt::print("{}: N' = {} ({} rattlers), Nc = {}, z = {:.4f}, z_iso = {:.4f}, dz = {:.4f}\n", s.title,
                  r.n_nonrattlers, r.n_rattlers, r.n_contacts, r.z, r.z_iso, r.delta_z);
       fmt::print("{:>13} {:>9} {:>9} {:>9} {:>13} {:>9} {:>10} {:>10} {:>8}\n", "variant", "equations", "unknowns",
@@ -100,7 +101,7 @@ Runner add_rigidity(CLI::App& app, const GlobalOptions& g) {
     for (const auto* v : {&r.frictional, &r.frictionless})
       if (!v->computed || v->termination != "ok") {
         fmt::print(stderr, "jamkit rigidity: rank computation failed ({})\n", v->termination);
-        return static_cast<int>(core::ExitCode::not_converged);
+        return static_cast<int>(apps::ExitCode::not_converged);
       }
     return 0;
   };

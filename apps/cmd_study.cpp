@@ -28,6 +28,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "exit_code.hpp"
 #include "analysis_output.hpp"
 #include "resume_check.hpp"
 #include "commands.hpp"
@@ -252,10 +253,10 @@ int run_study(const StudyArgs& a, const GlobalOptions& g) {
                    sc.name, run.seed);
         return rc > 128 ? rc : 128 + static_cast<int>(g_signal);
       }
-      if (rc != 0 && rc != static_cast<int>(core::ExitCode::not_converged)) {
+      if (rc != 0 && rc != static_cast<int>(apps::ExitCode::not_converged)) {
         fmt::print(stderr, "jamkit study: jamkit generate failed for {} seed {} (exit {}; its output: {})\n", sc.name,
                    run.seed, rc, p.log.string());
-        return rc == static_cast<int>(core::ExitCode::bad_input) ? rc : static_cast<int>(core::ExitCode::internal_error);
+        return rc == static_cast<int>(apps::ExitCode::bad_input) ? rc : static_cast<int>(apps::ExitCode::internal_error);
       }
       worst = std::max(worst, rc);
       std::vector<std::string> an = {"-q", "analyze", p.run.string(), "--all", "--json", p.analysis.string(),
@@ -271,7 +272,7 @@ int run_study(const StudyArgs& a, const GlobalOptions& g) {
       if (rca != 0) {
         fmt::print(stderr, "jamkit study: jamkit analyze failed for {} seed {} (exit {}; its output: {})\n", sc.name,
                    run.seed, rca, p.log.string());
-        return static_cast<int>(core::ExitCode::internal_error);
+        return static_cast<int>(apps::ExitCode::internal_error);
       }
       const core::RunReader reader(p.run.string());
       ordered_json done;

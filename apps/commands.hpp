@@ -6,15 +6,15 @@
 
 #include <CLI/CLI.hpp>
 
-#include "jamkit/core/progress.hpp"
+#include "progress.hpp"
 
 namespace jamkit::apps {
 
 struct GlobalOptions {
   bool quiet = false;
   bool verbose = false;
-  core::Verbosity verbosity() const {
-    return quiet ? core::Verbosity::quiet : verbose ? core::Verbosity::verbose : core::Verbosity::normal;
+  apps::Verbosity verbosity() const {
+    return quiet ? apps::Verbosity::quiet : verbose ? apps::Verbosity::verbose : apps::Verbosity::normal;
   }
 };
 

@@ -7,13 +7,14 @@
 
 #include <fmt/format.h>
 
+#include "exit_code.hpp"
 #include "commands.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/version.hpp"
 
 int main(int argc, char** argv) {
   using namespace jamkit;
-  using core::ExitCode;
+  using apps::ExitCode;
   CLI::App app{"jamkit: jammed packings of soft frictional disks and their contact-force networks"};
   app.set_version_flag("--version", fmt::format("jamkit {} ({})", kVersion, kGitHash));
   app.require_subcommand(1);

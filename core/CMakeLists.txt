@@ -5,7 +5,6 @@ add_library(jamkit_core
   src/lammps_data.cpp
   src/lammps_dump.cpp
   src/packing.cpp
-  src/progress.cpp
   src/run_store.cpp
   src/scene.cpp
   src/validate_packing.cpp

@@ -16,13 +16,6 @@
 
 namespace jamkit::core {
 
-// Exit codes of the jamkit command (ARCHITECTURE.md, Errors; docs/rigidity.md, exit codes).
-enum class ExitCode : int {
-  success = 0,
-  internal_error = 1,
-  bad_input = 2,
-  not_converged = 3,
-};
 
 class InputError : public std::runtime_error {
  public:

@@ -1,9 +1,9 @@
-// jamkit::core::Progress — progress for long work: a live line on a terminal, plain lines at
+// jamkit::apps::Progress (the CLI's) — progress for long work: a live line on a terminal, plain lines at
 // most every line_interval_s otherwise (logs, CI), nothing with quiet. Call update() as often
 // as there is news (it prints only when due); the environment variable
 // JAMKIT_PROGRESS_INTERVAL (seconds) overrides the plain-line interval.
 //
-//   core::Progress bar("generate", total_states, core::Verbosity::normal);
+//   apps::Progress bar("generate", total_states, apps::Verbosity::normal);
 //   bar.update(k, fmt::format("<xi_n> = {:.2e}", xi));
 //   bar.finish("12 states");         // "generate: done in 12.3s 12 states"
 //   bar.interrupted("3 states");     // "generate: interrupted after 4.5s 3 states"
@@ -13,7 +13,7 @@
 #include <cstddef>
 #include <string>
 
-namespace jamkit::core {
+namespace jamkit::apps {
 
 enum class Verbosity { quiet, normal, verbose };
 
@@ -41,4 +41,4 @@ class Progress {
   void end(const char* what, const std::string& message);
 };
 
-}  // namespace jamkit::core
+}  // namespace jamkit::apps

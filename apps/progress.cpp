@@ -1,4 +1,4 @@
-#include "jamkit/core/progress.hpp"
+#include "progress.hpp"
 
 #include <unistd.h>
 
@@ -8,7 +8,7 @@
 
 #include <fmt/format.h>
 
-namespace jamkit::core {
+namespace jamkit::apps {
 
 namespace {
 
@@ -80,4 +80,4 @@ void Progress::end(const char* what, const std::string& message) {
   fmt::print(stderr, "{}: {} {:.1f}s {}\n", label_, what, t, message);
 }
 
-}  // namespace jamkit::core
+}  // namespace jamkit::apps
