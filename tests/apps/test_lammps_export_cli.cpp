@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "helpers.hpp"
@@ -17,6 +19,8 @@
 #include "jamkit/core/scene.hpp"
 #include "jamkit/engine/placement.hpp"
 #include "jamkit/engine/protocol.hpp"
+#include "jamkit/engine/relax.hpp"
+#include "jamkit/engine/simulation.hpp"
 
 using namespace jamkit;
 namespace fs = std::filesystem;
@@ -249,4 +253,100 @@ TEST_CASE("export and import have --help and refuse other engines", "[cli]") {
     r = test::run_jamkit(std::string(sub) + " gromacs x -o y");
     CHECK(r.exit_code == 2);
   }
+}
+
+namespace {
+
+// |F . t| of force (fx, fy) on disk 1 with disk 2 at (x2, y2) from disk 1 at the origin.
+double tangential_part(double fx, double fy, double x2, double y2) {
+  const double len = std::hypot(x2, y2);
+  return std::abs(-fx * y2 / len + fy * x2 / len);
+}
+
+}  // namespace
+
+TEST_CASE("Hertz tangential history: LAMMPS rescales the whole displacement with the overlap, jamkit's force is "
+          "incremental (docs/lammps.md)",
+          "[cli][known-answer]") {
+  // Two unit disks (R_eff = 1/2, kn = 1, kt = 1/2, no damping, mu large), both moved at
+  // prescribed velocities: disk 2 slides tangentially by delta = 1e-4 at overlap xi1 = 0.01,
+  // then moves straight in to xi2 = 0.02 without tangential motion.
+  // Incremental (jamkit): every increment is kt sqrt(xi R_eff) w_t dt, so ft = kt sqrt(xi1 R_eff)
+  // delta and stays there while only the overlap changes.
+  // Total form (LAMMPS gran/hertz/history): ft = kt sqrt(xi R_eff) * displacement, so it grows
+  // by sqrt(xi2 / xi1) = sqrt(2) with the overlap.
+  const double kt = 0.5, reff = 0.5, xi1 = 0.01, xi2 = 0.02, delta = 1e-4;
+  const double ft1 = kt * std::sqrt(xi1 * reff) * delta, ft2_total = kt * std::sqrt(xi2 * reff) * delta;
+
+  // jamkit: infinite masses (inverse mass and inertia 0) keep the prescribed velocities.
+  {
+    core::Packing p;
+    p.box = {30.0, 30.0};
+    p.x = {10.0, 12.0 - xi1};
+    p.y = {10.0, 10.0};
+    p.radius = {1.0, 1.0};
+    p.vx = {0.0, 0.0};
+    p.vy = {0.0, 1e-4};
+    core::ContactParams c;
+    c.law = core::ContactLaw::hertz;
+    c.kn = 1.0;
+    c.kt_over_kn = kt;
+    c.friction = 100.0;
+    c.damping_normal = 0.0;
+    c.damping_tangential = 0.0;
+    engine::Simulation s(p, c);
+    for (std::size_t k = 0; k < 2; ++k) s.inv_mass[k] = 0.0, s.inv_inertia[k] = 0.0;
+    s.compute_forces(0.0);
+    engine::run_md(s, 1e-3, 1000);  // delta = 1e-4
+    core::Packing a = s.to_packing();
+    REQUIRE(a.contacts.size() == 1);
+    CHECK(std::abs(a.contacts[0].ft) == Approx(ft1).epsilon(2e-3));
+    s.vy[1] = 0.0;
+    s.vx[1] = -1.0;
+    engine::run_md(s, 1e-3, 10);  // xi 0.01 -> 0.02
+    const core::Packing b = s.to_packing();
+    REQUIRE(b.contacts.size() == 1);
+    CHECK(b.contacts[0].overlap == Approx(xi2).epsilon(1e-6));
+    // Unchanged, incremental (to 1%: the normal turns by delta / d while the disks close in by
+    // 0.01, a real tangential slip of 0.5% of delta, which LAMMPS integrates too).
+    CHECK(std::abs(b.contacts[0].ft) / std::abs(a.contacts[0].ft) == Approx(1.0).epsilon(1e-2));
+  }
+
+  if (!have_lammps()) {
+    std::puts("SKIP (LAMMPS part): lmp not found (apt-get install lammps)");
+    return;
+  }
+  test::TempDir dir;
+  const std::string in = dir.file("in.hertz");
+  {
+    std::ofstream f(in);
+    f << "units lj\ndimension 2\natom_style sphere\natom_modify map array\nboundary p p p\n"
+         "region box block -10 10 -10 10 -0.5 0.5\ncreate_box 1 box\n"
+         "create_atoms 1 single 0.0 0.0 0.0\ncreate_atoms 1 single 1.99 0.0 0.0\n"
+         "set atom * diameter 2.0 density 1.0\ngroup a1 id 1\ngroup a2 id 2\n"
+         "pair_style gran/hertz/history 1.0 0.5 0.0 0.0 100.0 0\npair_coeff * *\n"
+         "comm_modify vel yes\nneighbor 0.3 bin\ntimestep 0.001\n"
+         "fix f1 a1 move linear 0.0 0.0 0.0\nfix f2 a2 move linear 0.0 1.0e-4 0.0\nfix e all enforce2d\n"
+         "variable fx1 equal fx[1]\nvariable fy1 equal fy[1]\nvariable x2 equal x[2]\nvariable y2 equal y[2]\n"
+         "thermo_style custom step v_fx1\n"
+         "run 1000\nprint \"SHEARED $(v_fx1:%.17g) $(v_fy1:%.17g) $(v_x2:%.17g) $(v_y2:%.17g)\"\n"
+         "unfix f2\nfix f2 a2 move linear -1.0 0.0 0.0\n"
+         "run 10\nprint \"PRESSED $(v_fx1:%.17g) $(v_fy1:%.17g) $(v_x2:%.17g) $(v_y2:%.17g)\"\n";
+  }
+  const auto r = test::run_command("cd " + dir.path().string() + " && lmp -in in.hertz -log log.lammps -screen none");
+  REQUIRE(r.exit_code == 0);
+  const std::string log = test::read_text(dir.file("log.lammps"));
+  auto values = [&](const std::string& tag) {
+    const auto at = log.find("\n" + tag + " ");
+    REQUIRE(at != std::string::npos);
+    std::istringstream ss(log.substr(at + tag.size() + 2));
+    double fx = 0, fy = 0, x2 = 0, y2 = 0;
+    ss >> fx >> fy >> x2 >> y2;
+    return tangential_part(fx, fy, x2, y2);
+  };
+  const double lammps_sheared = values("SHEARED"), lammps_pressed = values("PRESSED");
+  INFO("LAMMPS ft " << lammps_sheared << " -> " << lammps_pressed);
+  CHECK(lammps_sheared == Approx(ft1).epsilon(2e-3));        // the same before the overlap changes
+  CHECK(lammps_pressed == Approx(ft2_total).epsilon(1e-2));   // then sqrt(2) times larger
+  CHECK(lammps_pressed / lammps_sheared == Approx(std::sqrt(xi2 / xi1)).epsilon(1e-2));
 }
