@@ -228,7 +228,14 @@ GenerateStart GenerateStart::from_scene(const core::Scene& scene) {
   s.packing.friction = scene.contact.friction;
   if (scene.contact.friction == 0.0)  // a frictionless run carries no tangential history
     for (auto& c : s.packing.contacts) c.ft = 0.0, c.spring = 0.0;
-  if (!from.empty()) check_start(s.packing, from);
+  if (!from.empty()) {
+    check_start(s.packing, from);
+    // protocol.dt against the disks of the file, before any output exists (generate checks it
+    // again): a refused dt must not leave an empty run behind.
+    double r_min = s.packing.radius.front(), r_max = r_min;
+    for (double r : s.packing.radius) r_min = std::min(r_min, r), r_max = std::max(r_max, r);
+    check_dt(scene, r_min * r_min, r_max);
+  }
   return s;
 }
 

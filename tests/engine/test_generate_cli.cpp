@@ -1,6 +1,8 @@
 // The `jamkit generate` command: exit codes, output readable by h5py, clean interruption.
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+
 #include <csignal>
 #include <string>
 #include <thread>
@@ -125,4 +127,24 @@ states_per_decade = 4
   CHECK(text.find("generate: interrupted after") != std::string::npos);
   CHECK(text.find("done in") == std::string::npos);
   CHECK(text.find("--resume") != std::string::npos);
+}
+
+TEST_CASE("generate from start.from with a protocol.dt the file's disks refuse: exit 2, no run file left", "[engine][cli]") {
+  test::TempDir dir;
+  const std::string scene = dir.file("tiny.toml"), run = dir.file("start.h5");
+  test::write_text(scene, kTiny);
+  const auto made = test::run_jamkit("-q generate " + scene + " -o " + run);
+  INFO(made.output);
+  REQUIRE(made.exit_code == 0);
+  // dt = 100 is far past any stability limit (docs/engine.md, Timestep and stability).
+  const std::string from = dir.file("from.toml"), out = dir.file("out.h5");
+  test::write_text(from, std::string(kTiny) + "dt = 100\n[start]\nfrom = \"" + run + "\"\n");
+  const auto r = test::run_jamkit("generate " + from + " -o " + out);
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("protocol.dt"));
+  CHECK_FALSE(std::filesystem::exists(out));  // was: an empty run (0 states) that blocked a rerun
+  const auto again = test::run_jamkit("generate " + from + " -o " + out);
+  CHECK(again.exit_code == 2);
+  CHECK_THAT(again.output, Catch::Contains("protocol.dt"));  // the same refusal, not "exists: use --force"
 }
