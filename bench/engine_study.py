@@ -167,6 +167,12 @@ def by_grid(run, states):
     return out
 
 
+def text(v):
+    """A string attribute as str: jamkit writes fixed-length strings, which h5py returns as
+    bytes (docs/run-file.md); files of format 1 hold str."""
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
 def state_attrs(run):
     """Per stored state: steps, wall_s and max_residual as the engine recorded them."""
     import h5py
@@ -175,7 +181,7 @@ def state_attrs(run):
         for k in sorted(h["states"], key=int):
             a = h["states"][k].attrs
             out.append({"steps": int(a["steps"]), "wall_s": float(a["wall_s"]),
-                        "max_residual": float(a["max_residual"]), "termination": str(a.get("termination", ""))})
+                        "max_residual": float(a["max_residual"]), "termination": text(a.get("termination", b""))})
     return out
 
 

@@ -36,7 +36,19 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kFormatVersion = 1;
+// 2: strings fixed-length in the object headers, the HDF5 1.10 format (chunk indexes with
+// checksums), every attribute in its object header; 1: variable-length strings in the global
+// heap, which carries no checksum (docs/run-file.md, Checksums).
+constexpr int kFormatVersion = 2;
+// Files of this format_version or later hold no variable-length string a reader must read.
+constexpr int kFirstChecksummedFormat = 2;
+// The longest text stored as one attribute: an attribute's message lives in its object header
+// (checksummed) only below 64 KiB; a larger one would go into dense storage as an unchecked
+// "huge" object.
+constexpr std::size_t kMaxTextBytes = 60000;
+// Attributes per object kept in the object header (HDF5 moves them to a fractal heap past 8 by
+// default, where a text over 4 KiB would be a "huge" object without checksum).
+constexpr unsigned kMaxCompactAttributes = 65535;
 
 // RAII for an hid_t with its close function.
 class Handle {
@@ -134,8 +146,16 @@ void check(herr_t status, const std::string& path, const std::string& what) {
   if (status < 0) write_failure(path, what);
 }
 
+// Group (and file) creation: every attribute stays in the object header (kMaxCompactAttributes).
+Handle group_creation() {
+  Handle gcpl(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
+  H5Pset_attr_phase_change(gcpl.get(), kMaxCompactAttributes, kMaxCompactAttributes);
+  return gcpl;
+}
+
 Handle create_group(hid_t parent, const std::string& name, const std::string& path) {
-  hid_t g = H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  Handle gcpl = group_creation();
+  hid_t g = H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT);
   if (g < 0) write_failure(path, "create group " + name);
   return {g, H5Gclose};
 }
@@ -185,18 +205,24 @@ void write_attr(hid_t obj, const std::string& name, T value, const std::string& 
   check(H5Awrite(a.get(), native_type<T>(), &value), path, "write attribute " + name);
 }
 
+// A string attribute, fixed-length (null-terminated, UTF-8): its bytes live in the object
+// header and are covered by its checksum, never in the global heap of a variable-length string
+// (docs/run-file.md, Checksums). h5py reads it as bytes (numpy.bytes_).
 void write_string_attr(hid_t obj, const std::string& name, const std::string& value,
                        const std::string& path) {
+  if (value.size() > kMaxTextBytes)
+    throw InputError(path, 0, name, fmt::format("{} bytes", value.size()),
+                     fmt::format("a run file stores texts of at most {} bytes", kMaxTextBytes));
   Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(type.get(), H5T_VARIABLE);
+  H5Tset_size(type.get(), value.size() + 1);
+  H5Tset_strpad(type.get(), H5T_STR_NULLTERM);
   H5Tset_cset(type.get(), H5T_CSET_UTF8);
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
   if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
   Handle a(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
            H5Aclose);
   if (!a.valid()) write_failure(path, "create attribute " + name);
-  const char* p = value.c_str();
-  check(H5Awrite(a.get(), type.get(), &p), path, "write attribute " + name);
+  check(H5Awrite(a.get(), type.get(), value.c_str()), path, "write attribute " + name);
 }
 
 int fsync_path(const fs::path& p) {
@@ -331,12 +357,21 @@ class RunLock {
   int fd_ = -1;
 };
 
-// File access: the 1.8 file format or later, whose metadata (object headers with their
-// attributes, chunk indexes) carries checksums of its own (docs/run-file.md, Checksums).
+// File access: the 1.10 file format or later, whose metadata carries checksums of its own:
+// superblock, object headers with their attributes, and the chunk indexes (single-chunk and
+// fixed-array; the 1.8 format indexes chunks with version-1 B-trees, which have none).
+// docs/run-file.md, Checksums.
 Handle file_access() {
   Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-  H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V110, H5F_LIBVER_LATEST);
   return fapl;
+}
+
+// File creation: the root group keeps its attributes in its object header, as every group.
+Handle file_creation() {
+  Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+  H5Pset_attr_phase_change(fcpl.get(), kMaxCompactAttributes, kMaxCompactAttributes);
+  return fcpl;
 }
 
 // Refuses to replace anything but a regular file (a symlink, directory, device, FIFO).
@@ -384,7 +419,7 @@ void atomic_update(const std::string& path, bool fresh, const std::function<void
     Handle fapl = file_access();
     hid_t f;
     if (fresh || !fs::exists(target)) {
-      f = H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get());
+      f = H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, file_creation().get(), fapl.get());
     } else {
       fs::copy_file(target, tmp, fs::copy_options::none, ec);
       if (ec) throw WriteFailure(fmt::format("{}: copy to {} failed", path, tmp.string()), ec.value());
@@ -420,12 +455,34 @@ class Reader {
     hid_t f = H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (f < 0) throw InputError(path_, 0, "", "", "cannot open as HDF5 (corrupt or truncated)");
     file_ = Handle(f, H5Fclose);
+    const auto version = attr_int64(file_.get(), "format_version");
+    checksummed_format_ = version && *version >= kFirstChecksummedFormat;
   }
   hid_t file() const { return file_.get(); }
   const std::string& path() const { return path_; }
 
   bool has_link(hid_t parent, const std::string& name) const {
-    return H5Lexists(parent, name.c_str(), H5P_DEFAULT) > 0;
+    const htri_t e = H5Lexists(parent, name.c_str(), H5P_DEFAULT);
+    if (e < 0) corrupt(child_name(parent, name));
+    return e > 0;
+  }
+
+  // An object header that cannot be read (it fails its checksum, or a truncated or corrupt
+  // file): refused, never taken for "absent" (a run of no states, a missing attribute).
+  [[noreturn]] void corrupt(const std::string& field) const {
+    H5Eclear2(H5E_DEFAULT);
+    throw InputError(path_, 0, field, "", "cannot be read: corrupt file (its metadata fails its checksum?)");
+  }
+
+  static std::string child_name(hid_t parent, const std::string& name) {
+    const std::string p = object_name(parent);
+    return (p.empty() || p.back() != '/' ? p + "/" : p) + name;
+  }
+
+  bool has_attr(hid_t obj, const std::string& name) const {
+    const htri_t e = H5Aexists(obj, name.c_str());
+    if (e < 0) corrupt(object_name(obj) + "@" + name);
+    return e > 0;
   }
 
   Handle open_group(hid_t parent, const std::string& name, const std::string& field) const {
@@ -476,78 +533,100 @@ class Reader {
   }
 
   std::optional<double> attr_double(hid_t obj, const std::string& name) const {
-    if (H5Aexists(obj, name.c_str()) <= 0) return std::nullopt;
+    if (!has_attr(obj, name)) return std::nullopt;
     Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
+    if (!a.valid()) corrupt(object_name(obj) + "@" + name);
     Handle space(H5Aget_space(a.get()), H5Sclose);
     if (H5Sget_simple_extent_npoints(space.get()) != 1) return std::nullopt;
     Handle type(H5Aget_type(a.get()), H5Tclose);
     const H5T_class_t cls = H5Tget_class(type.get());
     if (cls != H5T_INTEGER && cls != H5T_FLOAT) return std::nullopt;
     double v = 0.0;
-    if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) return std::nullopt;
+    if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) corrupt(object_name(obj) + "@" + name);
     return v;
   }
 
   std::optional<std::int64_t> attr_int64(hid_t obj, const std::string& name) const {
-    if (H5Aexists(obj, name.c_str()) <= 0) return std::nullopt;
+    if (!has_attr(obj, name)) return std::nullopt;
     Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
+    if (!a.valid()) corrupt(object_name(obj) + "@" + name);
     Handle space(H5Aget_space(a.get()), H5Sclose);
     if (H5Sget_simple_extent_npoints(space.get()) != 1) return std::nullopt;
     Handle type(H5Aget_type(a.get()), H5Tclose);
     if (H5Tget_class(type.get()) != H5T_INTEGER) return std::nullopt;
     std::int64_t v = 0;
-    if (H5Aread(a.get(), H5T_NATIVE_INT64, &v) < 0) return std::nullopt;
+    if (H5Aread(a.get(), H5T_NATIVE_INT64, &v) < 0) corrupt(object_name(obj) + "@" + name);
     return v;
   }
 
   double required_attr(hid_t obj, const std::string& name, const std::string& field) const {
-    if (H5Aexists(obj, name.c_str()) <= 0) throw InputError(path_, 0, field, "", "missing attribute");
+    if (!has_attr(obj, name)) throw InputError(path_, 0, field, "", "missing attribute");
     auto v = attr_double(obj, name);
     if (!v) throw InputError(path_, 0, field, "", "expected a numeric scalar attribute");
     return *v;
   }
 
   std::optional<std::string> attr_string(hid_t obj, const std::string& name) const {
-    if (H5Aexists(obj, name.c_str()) <= 0) return std::nullopt;
+    if (!has_attr(obj, name)) return std::nullopt;
     Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
+    if (!a.valid()) corrupt(object_name(obj) + "@" + name);
     Handle type(H5Aget_type(a.get()), H5Tclose);
     if (H5Tget_class(type.get()) != H5T_STRING) return std::nullopt;
     Handle space(H5Aget_space(a.get()), H5Sclose);
     if (H5Sget_simple_extent_npoints(space.get()) != 1) return std::nullopt;
     if (H5Tis_variable_str(type.get()) > 0) {
+      // Its bytes are in the global heap, which has no checksum: libhdf5 follows a corrupted
+      // descriptor out of the heap (docs/run-file.md, Checksums). A file of the checksummed
+      // format holds none (another tool wrote this one into it): refused, never followed.
+      if (checksummed_format_)
+        throw InputError(path_, 0, object_name(obj) + "@" + name, "variable-length string",
+                         fmt::format("a format_version {} run file stores strings fixed-length (checksummed); "
+                                     "rewrite it as one (h5py: numpy.bytes_)",
+                                     kFirstChecksummedFormat));
       Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
       H5Tset_size(mem.get(), H5T_VARIABLE);
       H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
       char* p = nullptr;
-      if (H5Aread(a.get(), mem.get(), &p) < 0) return std::nullopt;
+      if (H5Aread(a.get(), mem.get(), &p) < 0) corrupt(object_name(obj) + "@" + name);
       std::string s = p ? p : "";
       H5free_memory(p);
       return s;
     }
+    // Fixed-length: the stored bytes as they are (any padding), up to the first null.
     const std::size_t n = H5Tget_size(type.get());
+    if (n > H5Aget_storage_size(a.get()))  // a corrupted size: never allocated
+      throw InputError(path_, 0, object_name(obj) + "@" + name, fmt::format("a string of {} bytes", n),
+                       fmt::format("the attribute stores {} bytes (corrupt file?)", H5Aget_storage_size(a.get())));
     std::string s(n, '\0');
-    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(mem.get(), n);
-    if (H5Aread(a.get(), mem.get(), s.data()) < 0) return std::nullopt;
+    if (n > 0 && H5Aread(a.get(), type.get(), s.data()) < 0) corrupt(object_name(obj) + "@" + name);
     s.resize(std::strlen(s.c_str()));
     return s;
   }
 
+  // The HDF5 path of an open object ("/", "/states/3"), for messages.
+  static std::string object_name(hid_t obj) {
+    char buf[256] = {0};
+    if (H5Iget_name(obj, buf, sizeof buf) <= 0) return "";
+    return buf;
+  }
+
   std::vector<std::string> child_names(hid_t group) const {
     std::vector<std::string> names;
-    H5Literate(
-        group, H5_INDEX_NAME, H5_ITER_INC, nullptr,
-        [](hid_t, const char* name, const H5L_info_t*, void* op) -> herr_t {
-          static_cast<std::vector<std::string>*>(op)->emplace_back(name);
-          return 0;
-        },
-        &names);
+    if (H5Literate(
+            group, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+            [](hid_t, const char* name, const H5L_info_t*, void* op) -> herr_t {
+              static_cast<std::vector<std::string>*>(op)->emplace_back(name);
+              return 0;
+            },
+            &names) < 0)
+      corrupt(object_name(group));
     return names;
   }
 
  private:
   std::string path_;
   Handle file_;
+  bool checksummed_format_ = false;  // format_version >= kFirstChecksummedFormat
 };
 
 std::size_t count_states(const Reader& r) {
@@ -730,12 +809,13 @@ StateInfo read_info(const Reader& r, hid_t gid, const std::string& base) {
       "mean_fn", "friction", "steps", "total_steps", "wall_s", "total_wall_s", "n_particles",
       "n_contacts", "termination", "scene_digest"};
   std::vector<std::string> names;
-  H5Aiterate2(gid, H5_INDEX_NAME, H5_ITER_INC, nullptr,
-              [](hid_t, const char* name, const H5A_info_t*, void* data) -> herr_t {
-                static_cast<std::vector<std::string>*>(data)->emplace_back(name);
-                return 0;
-              },
-              &names);
+  if (H5Aiterate2(gid, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+                  [](hid_t, const char* name, const H5A_info_t*, void* data) -> herr_t {
+                    static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+                    return 0;
+                  },
+                  &names) < 0)
+    r.corrupt(base);
   for (const auto& name : names)
     if (!known.count(name))
       if (auto v = r.attr_double(gid, name)) in.extra[name] = *v;
@@ -835,7 +915,7 @@ void write_group(hid_t f, const std::string& path, const std::string& group, con
   Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
   H5Pset_create_intermediate_group(lcpl.get(), 1);
   if (H5Lexists(f, group.c_str(), H5P_DEFAULT) > 0) H5Ldelete(f, group.c_str(), H5P_DEFAULT);
-  Handle g(H5Gcreate2(f, group.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+  Handle g(H5Gcreate2(f, group.c_str(), lcpl.get(), group_creation().get(), H5P_DEFAULT), H5Gclose);
   if (!g.valid()) write_failure(path, "create group " + group);
   for (const auto& [k, v] : a.columns) write_dataset(g.get(), k, v, path);
   for (const auto& [k, v] : a.attributes) write_attr(g.get(), k, v, path);

@@ -373,3 +373,200 @@ TEST_CASE("Fletcher-32: a flipped byte in a dataset is refused naming it; the di
   REQUIRE_THROWS_WITH(RunReader(path).read_state(0),
                       Catch::Contains("/states/0/contacts/fn") && Catch::Contains("Fletcher-32"));
 }
+
+namespace {
+
+// Everything a reader takes from a run file, as one comparable text: scene, provenance, and
+// every state's packing and attributes (bit patterns of the doubles).
+std::string everything_read(const std::string& path) {
+  RunReader r(path);
+  std::string out = r.scene_text() + "\n";
+  if (const auto p = r.provenance()) out += p->version + "|" + p->git_hash + "|" + std::to_string(p->seed) + "|" + p->units;
+  auto bits = [&](double v) {
+    std::uint64_t b = 0;
+    std::memcpy(&b, &v, sizeof b);
+    out += std::to_string(b) + ",";
+  };
+  for (std::size_t k = 0; k < r.n_states(); ++k) {
+    const StoredState s = r.read_state(k);
+    const Packing& p = s.packing;
+    for (const auto* v : {&p.x, &p.y, &p.radius, &p.angle, &p.vx, &p.vy, &p.omega})
+      for (double d : *v) bits(d);
+    for (const auto& c : p.contacts) {
+      out += std::to_string(c.i) + "-" + std::to_string(c.j) + ",";
+      for (double d : {c.fn, c.ft, c.overlap, c.branch_x, c.branch_y, c.spring}) bits(d);
+    }
+    bits(p.box.lx), bits(p.box.ly), bits(p.friction);
+    const StateInfo& in = s.info;
+    for (double d : {in.mean_overlap, in.packing_fraction, in.max_residual, in.max_torque_residual, in.tol,
+                     in.mean_fn, in.wall_s, in.total_wall_s})
+      bits(d);
+    out += std::to_string(in.steps) + "," + std::to_string(in.total_steps) + "," + in.termination + "," +
+           in.scene_digest + ";";
+    for (const auto& [name, v] : in.extra) out += name + "=", bits(v);
+  }
+  return out;
+}
+
+std::string fixture(const std::string& name) {
+  return std::string(JAMKIT_SOURCE_DIR) + "/tests/core/data/" + name;
+}
+
+}  // namespace
+
+TEST_CASE("format 2: every string fixed-length in its object header, the 1.10 format, no global heap",
+          "[unit]") {
+  test::TempDir dir;
+  const std::string path = dir.file("run.h5");
+  // UTF-8, a trailing newline, an empty string: stored and read back byte for byte.
+  const std::string scene = "# \xce\xbc = 0.5, \xce\xbe\n[system]\nn_particles = 12\n";
+  auto w = RunWriter::create(path, scene, Provenance::current(7));
+  StateInfo info = some_info(0);
+  info.termination = "";
+  w.append_state(random_packing(9, 12, 10), info);
+  w.append_state(random_packing(10, 12, 11), some_info(1));
+  const std::string bytes = test::read_text(path);
+  // Superblock version 3 (HDF5 1.10 format); no global heap collection (GCOL, unchecked), no
+  // version-1 B-tree (TREE, the 1.8 format's chunk index, unchecked), no fractal heap (FRHP:
+  // attributes in dense storage, where a text over 4 KiB is an unchecked "huge" object).
+  REQUIRE(bytes.size() > 9);
+  CHECK(static_cast<int>(bytes[8]) == 3);
+  for (const char* sig : {"GCOL", "TREE", "FRHP"}) {
+    INFO(sig);
+    CHECK(bytes.find(sig) == std::string::npos);
+  }
+  RunReader r(path);
+  CHECK(r.scene_text() == scene);
+  CHECK(r.provenance()->seed == 7);
+  CHECK(r.read_state_info(0).termination.empty());
+  CHECK(r.read_state_info(1).termination == "converged");
+  CHECK(r.read_state_info(1).scene_digest == scene_digest(scene));
+
+  // Texts up to the limit fit in an object header; a longer one is refused naming it.
+  const std::string big(60000, 'x');
+  RunWriter::create(dir.file("big.h5"), big, Provenance::current(1));
+  CHECK(RunReader(dir.file("big.h5")).scene_text() == big);
+  CHECK(test::read_text(dir.file("big.h5")).find("FRHP") == std::string::npos);
+  REQUIRE_THROWS_AS(RunWriter::create(dir.file("huge.h5"), big + "y", Provenance::current(1)), InputError);
+  REQUIRE_THROWS_WITH(RunWriter::create(dir.file("huge.h5"), big + "y", Provenance::current(1)),
+                      Catch::Contains("scene") && Catch::Contains("60001 bytes") &&
+                          Catch::Contains("at most 60000"));
+  CHECK_FALSE(std::filesystem::exists(dir.file("huge.h5")));
+
+  // Named arrays (analysis files, histograms): text attributes fixed-length too, beyond 8
+  // attributes still in the object header.
+  NamedArrays a;
+  a.columns["edges"] = {0.0, 1.0, 2.0};
+  for (int k = 0; k < 12; ++k) a.attributes["n" + std::to_string(k)] = k;
+  a.text_attributes["input_script"] = std::string(5000, 's');
+  a.text_attributes["binning"] = "linear";
+  write_named_arrays(dir.file("named.h5"), "analysis/x", a);
+  const std::string named = test::read_text(dir.file("named.h5"));
+  for (const char* sig : {"GCOL", "TREE", "FRHP"}) {
+    INFO(sig);
+    CHECK(named.find(sig) == std::string::npos);
+  }
+  const NamedArrays b = read_named_arrays(dir.file("named.h5"), "analysis/x");
+  CHECK(b.text_attributes == a.text_attributes);
+  CHECK(b.attributes == a.attributes);
+}
+
+// The guarantee of docs/run-file.md, Checksums, byte by byte: whichever byte of a run file is
+// changed, the reader refuses the file (an InputError) or reads exactly what was written (the
+// byte was unused space). A format-1 file (strings in the unchecked global heap, chunk indexes
+// in unchecked B-trees) fails this. Every 5th byte here (~3,000 files); every byte: [slow].
+static void changed_bytes_are_refused(std::size_t stride, const std::string& from = "") {
+  test::TempDir dir;
+  const std::string path = dir.file("run.h5");
+  if (from.empty()) {
+    auto w = RunWriter::create(path, "[system]\nn_particles = 9\n", Provenance::current(3));
+    w.append_state(random_packing(11, 9, 8), some_info(0));
+    w.append_state(random_packing(12, 9, 6), some_info(1));
+  } else {
+    std::filesystem::copy_file(from, path);
+  }
+  const std::string original = everything_read(path);
+  const std::string bytes = test::read_text(path);
+  const std::string bad = dir.file("bad.h5");
+  int refused = 0, unchanged = 0;
+  for (std::size_t at = 0; at < bytes.size(); at += stride) {
+    std::string b = bytes;
+    b[at] = static_cast<char>(b[at] ^ 0x5a);
+    test::write_text(bad, b);
+    try {
+      const std::string got = everything_read(bad);
+      if (got != original) FAIL("byte " << at << " of " << bytes.size() << " changed what is read, unnoticed");
+      ++unchanged;
+    } catch (const InputError&) {
+      ++refused;
+    }
+  }
+  INFO(refused << " refused, " << unchanged << " unchanged of " << bytes.size() / stride);
+  CHECK(refused > static_cast<int>(bytes.size() / stride) / 2);
+}
+
+TEST_CASE("a changed byte anywhere in a run file is refused or changes nothing read", "[unit]") {
+  changed_bytes_are_refused(5);
+}
+
+TEST_CASE("a changed byte anywhere in a run file is refused or changes nothing read: every byte", "[slow]") {
+  changed_bytes_are_refused(1);
+}
+
+TEST_CASE("run files of format 1 (variable-length strings) stay readable and appendable", "[unit]") {
+  test::TempDir dir;
+  // v18: written by jamkit's writer before format 2 (HDF5 1.8 format); v0: by an earlier one
+  // (the library's earliest format). Both N = 16, 2 states, the default physics.
+  for (const char* name : {"run-format1-v18.h5", "run-format1-v0.h5"}) {
+    INFO(name);
+    const std::string path = dir.file(name);
+    std::filesystem::copy_file(fixture(name), path);
+    RunReader r(path);
+    REQUIRE(r.n_states() == 2);
+    CHECK(r.scene_text().find("n_particles = 16\n") != std::string::npos);
+    CHECK(r.provenance()->units.find("rbar=1") == 0);
+    const StoredState s1 = r.read_state(1);
+    CHECK(s1.packing.size() == 16);
+    CHECK(s1.info.termination == "converged");
+    // --resume appends format-2 groups (fixed-length strings) to the format-1 file, which
+    // stays format 1: its root scene is still variable-length.
+    auto w = RunWriter::open_existing(path);
+    w.append_state(s1.packing, s1.info);
+    RunReader r2(path);
+    REQUIRE(r2.n_states() == 3);
+    CHECK(r2.scene_text() == r.scene_text());
+    const StoredState s2 = r2.read_state(2);
+    CHECK(s2.info.termination == "converged");
+    CHECK(s2.info.scene_digest == scene_digest(r.scene_text()));
+    require_same(s2.packing, s1.packing);
+  }
+}
+
+TEST_CASE("a variable-length string in a format-2 file is refused unread; in a format-1 file read", "[unit]") {
+  test::TempDir dir;
+  const std::string path = dir.file("run.h5");
+  {
+    auto w = RunWriter::create(path, "[system]\nn_particles = 9\n", Provenance::current(3));
+    w.append_state(random_packing(11, 9, 8), some_info(0));
+  }
+  const std::string old = dir.file("old.h5");
+  std::filesystem::copy_file(fixture("run-format1-v18.h5"), old);
+  // What h5py does to a string assigned as str: a variable-length string in the global heap.
+  const auto edit = [&](const std::string& file, const std::string& code) {
+    const auto r = test::run_command(std::string(JAMKIT_PYTHON) + " -c 'import h5py\nwith h5py.File(\"" + file +
+                                     "\", \"a\") as f:\n    " + code + "'");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+  };
+  edit(path, "f[\"states/0\"].attrs[\"termination\"] = \"edited\"");
+  edit(old, "f[\"states/0\"].attrs[\"termination\"] = \"edited\"");
+  REQUIRE_THROWS_WITH(RunReader(path).read_state(0),
+                      Catch::Contains("/states/0@termination") && Catch::Contains("variable-length string") &&
+                          Catch::Contains("numpy.bytes_"));
+  CHECK(RunReader(old).read_state(0).info.termination == "edited");
+  edit(path, "f.attrs[\"scene\"] = \"[system]\\nn_particles = 9\\n\"");
+  REQUIRE_THROWS_WITH(RunReader(path).scene_text(), Catch::Contains("@scene") && Catch::Contains("variable-length"));
+  // Stored as h5py stores bytes (fixed-length, null-padded): read.
+  edit(path, "import numpy as np; f.attrs[\"scene\"] = np.bytes_(b\"[system]\\nn_particles = 9\\n\")");
+  CHECK(RunReader(path).scene_text() == "[system]\nn_particles = 9\n");
+}

@@ -353,9 +353,13 @@ TEST_CASE("generate --resume verifies the stored scene, the seed and the grid st
   const std::vector<Case> cases = {
       {"no_scene.h5", "del f.attrs['scene']", "/@scene"},
       {"int_scene.h5", "f.attrs['scene']=np.int64(3)", "/@scene"},
-      {"edited_scene.h5", "f.attrs['scene']=f.attrs['scene'].replace('n_particles = 64','n_particles = 80')",
+      // Strings of a run file are fixed-length (docs/run-file.md): h5py reads and writes them as bytes.
+      {"edited_scene.h5",
+       "f.attrs['scene']=np.bytes_(f.attrs['scene'].replace(b'n_particles = 64',b'n_particles = 80'))", "/@scene"},
+      {"edited_friction.h5", "f.attrs['scene']=np.bytes_(f.attrs['scene']+b'[contact]\\nfriction = 0.2\\n')",
        "/@scene"},
-      {"edited_friction.h5", "f.attrs['scene']=f.attrs['scene']+'[contact]\\nfriction = 0.2\\n'", "/@scene"},
+      // The same scene as a str: a variable-length string, refused unread in a format-2 file.
+      {"vlen_scene.h5", "f.attrs['scene']=f.attrs['scene'].decode()", "/@scene = variable-length string"},
       {"seed.h5", "f.attrs['seed']=np.int64(7)", "/@seed"},
       {"grid_dup.h5", "f['states/1'].attrs['grid_index']=f['states/0'].attrs['grid_index']", "grid_index"},
       {"grid_back.h5", "f['states/1'].attrs['grid_index']=f['states/1'].attrs['grid_index']-1.0", "grid_index"},

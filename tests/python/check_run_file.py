@@ -11,8 +11,13 @@ import numpy as np
 path, n_states, n_particles = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 ncs = [int(v) for v in sys.argv[4:]]
 with h5py.File(path, "r") as f:
+    # Fixed-length strings (format_version 2, docs/run-file.md) come back as bytes.
     scene = f.attrs["scene"]
-    assert isinstance(scene, str) and "n_particles" in scene, scene
+    assert isinstance(scene, bytes), type(scene)
+    scene = scene.decode()
+    assert "n_particles" in scene, scene
+    assert int(f.attrs["format_version"]) == 2 and f.attrs["format"].decode() == "jamkit-run"
+    assert f["states/0"].attrs["termination"].decode() == "converged"
     states = f["states"]
     assert len(states) == n_states, (len(states), n_states)
     for k in range(n_states):

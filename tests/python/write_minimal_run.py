@@ -1,7 +1,11 @@
 """Writes a run file the way a user's own h5py script might: only the required names of docs/run-file.md,
 float32 forces, no branch vectors, no provenance. An optional flaw makes it malformed.
 
-usage: write_minimal_run.py OUT.h5 [FLAW]
+usage: write_minimal_run.py [--format2] OUT.h5 [FLAW]
+  --format2: the layout jamkit writes (docs/run-file.md, Checksums): the HDF5 1.10 format,
+             fixed-length strings (numpy.bytes_), format_version = 2 (the fuzz seeds of
+             tests/fuzz/corpus/run_file/); without it the file is as h5py writes by default
+             (the earliest format, variable-length strings)
   shape flaws:   no_radius short_fn bad_index bad_name nan_x no_lx short_x float_index
   meaning flaws: dup_contact far_contact negative_overlap bad_overlap x_outside tiny_lx
                  neg_friction bad_branch
@@ -11,10 +15,18 @@ import sys
 import h5py
 import numpy as np
 
-out = sys.argv[1]
-flaw = sys.argv[2] if len(sys.argv) > 2 else ""
-with h5py.File(out, "w") as f:
-    f.attrs["scene"] = "# made by hand\n"
+args = sys.argv[1:]
+format2 = "--format2" in args
+args = [a for a in args if a != "--format2"]
+out = args[0]
+flaw = args[1] if len(args) > 1 else ""
+with h5py.File(out, "w", libver=("v110", "latest") if format2 else "earliest") as f:
+    if format2:
+        f.attrs["scene"] = np.bytes_(b"# made by hand\n")
+        f.attrs["format"] = np.bytes_(b"jamkit-run")
+        f.attrs["format_version"] = np.int64(2)
+    else:
+        f.attrs["scene"] = "# made by hand\n"
     g = f.create_group("states/zero" if flaw == "bad_name" else "states/0")
     # Disks 0 (x = 8, r = 1) and 1 (x = 9.5, r = 0.52) overlap by 0.02; disks 1 and 2 (x = 0.5)
     # touch across the boundary, overlap 0.04.
