@@ -1,28 +1,48 @@
 #!/usr/bin/env bash
-# The whole test suite on a fresh Debian 12 machine: install what is missing, build, run every
-# test except [slow] in the normal build (build/) — this is what CI runs (.ci/run). --sanitize
-# runs it in the AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/), --all both.
-#   usage: scripts/test.sh [--normal | --sanitize | --all]
+# The test suite on a fresh Debian 12 machine: install what is missing, build, run. This is what
+# CI runs (.ci/run). Suites:
+#   normal        every test except [slow] in the normal build (build/)
+#   sanitize-ci   an AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/) of the
+#                 jamkit command and the core, solvers and network test binaries, and all of
+#                 their tests (unit, property, known-answer, and their CLI cases through the
+#                 sanitized command) plus the replay of every fuzzing corpus; not the engine,
+#                 apps, report and LAMMPS binaries (multi-minute simulations: docs/fuzzing.md)
+#   sanitize      the whole suite in the sanitized build
+#   usage: scripts/test.sh [--normal | --sanitize-ci | --sanitize | --all]
+#     (no option: normal, then sanitize-ci — CI; --all: normal, then sanitize)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 case "${1:-}" in
-  "" | --normal) suites=(normal) ;;
+  "") suites=(normal sanitize-ci) ;;
+  --normal) suites=(normal) ;;
+  --sanitize-ci) suites=(sanitize-ci) ;;
   --sanitize) suites=(sanitize) ;;
   --all) suites=(normal sanitize) ;;
-  *) echo "usage: scripts/test.sh [--normal | --sanitize | --all]" >&2; exit 2 ;;
+  *) echo "usage: scripts/test.sh [--normal | --sanitize-ci | --sanitize | --all]" >&2; exit 2 ;;
 esac
+# The test binaries of sanitize-ci (their CTest label is the binary's name) and the fuzz replays.
+ci_binaries=(jamkit_core_tests jamkit_solvers_tests jamkit_network_tests)
 scripts/install-deps.sh
 for s in "${suites[@]}"; do
   start=$SECONDS
-  if [[ $s == normal ]]; then
-    scripts/build.sh
-    dir=build
-  else
-    scripts/build.sh --sanitize
-    dir=build-asan
-  fi
+  labels=()
+  case $s in
+    normal)
+      scripts/build.sh
+      dir=build ;;
+    sanitize)
+      scripts/build.sh --sanitize
+      dir=build-asan ;;
+    sanitize-ci)
+      dir=build-asan
+      cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJAMKIT_SANITIZE=ON > "$dir.configure.log" 2>&1 \
+        || { cat "$dir.configure.log"; exit 1; }
+      cmake --build "$dir" -j "$(nproc)" --target "${ci_binaries[@]}" jamkit_fuzz_replay
+      labels=(-L "^($(IFS='|'; echo "${ci_binaries[*]}")|fuzz_replay)\$") ;;
+  esac
+  built=$((SECONDS - start))
   # Sanitizers: no leak report (third-party caches), the first UB report fails the test.
   ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir "$dir" -j "$(nproc)" --output-on-failure
-  echo "test.sh: $s suite passed ($((SECONDS - start)) s build and tests)"
+    ctest --test-dir "$dir" -j "$(nproc)" --output-on-failure "${labels[@]}"
+  echo "test.sh: $s suite passed ($built s build, $((SECONDS - start - built)) s tests)"
 done

@@ -17,8 +17,9 @@ function(jamkit_add_tests name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ${JAMKIT_TEST_DEFS})
   add_dependencies(${name} jamkit)
+  # Labelled with the binary's name: scripts/test.sh selects the sanitized CI subset so.
   catch_discover_tests(${name} TEST_SPEC "~[slow]" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-    PROPERTIES TIMEOUT 600)
+    PROPERTIES TIMEOUT 600 LABELS ${name})
 endfunction()
 
 add_subdirectory(fuzz)

@@ -12,7 +12,7 @@ target_link_libraries(jamkit_fuzz_replay PRIVATE jamkit_fuzz_targets jamkit_warn
 foreach(t IN LISTS JAMKIT_FUZZ_TARGETS)
   add_test(NAME fuzz_replay_${t}
     COMMAND jamkit_fuzz_replay ${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
-  set_tests_properties(fuzz_replay_${t} PROPERTIES TIMEOUT 600
+  set_tests_properties(fuzz_replay_${t} PROPERTIES TIMEOUT 600 LABELS fuzz_replay
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endforeach()
 
