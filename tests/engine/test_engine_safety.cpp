@@ -469,7 +469,7 @@ TEST_CASE("protocol guards: a box compressed below the nearest-image rule and re
     // stop the run with exit 3 naming the likely key. The stored states stay readable.
     const std::string scene = dir.file("d.toml"), out = dir.file("d.h5");
     test::write_text(scene, small_scene(100, "damping_normal = 1e6", "max_relax_steps = 20000"));
-    const test::CommandResult r = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --threads 1"));
+    const test::CommandResult r = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --force --threads 1"));
     INFO(r.output);
     CHECK(r.exit_code == 3);
     CHECK(r.output.find("3 relaxations in a row hit protocol.max_relax_steps = 20000") != std::string::npos);
@@ -573,10 +573,84 @@ TEST_CASE("a run past the stability limit ends with exit 3 and readable states (
   const std::string scene = dir.file("hertz.toml"), out = dir.file("hertz.h5");
   test::write_text(scene, small_scene(100, "law = \"hertz\"", "relaxer = \"damped\"\ndt = 1.5\nmax_relax_steps = 5000") +
                               fmt::format("[start]\nfrom = \"{}\"\n", from));
-  const test::CommandResult r = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --threads 1"));
+  const test::CommandResult r = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --force --threads 1"));
   INFO(r.output);
   CHECK(r.exit_code == 3);
   CHECK(r.output.find("protocol.max_relax_steps = 5000") != std::string::npos);
   core::RunReader reader(out);
   for (std::size_t k = 0; k < reader.n_states(); ++k) CHECK(std::isfinite(reader.read_state(k).info.max_residual));
+}
+
+TEST_CASE("no runaway passes the dt check: its strongest cases end as documented", "[engine][cli]") {
+  // A sweep for a scene that passes every input check and still runs away (2026-12-17, N = 100,
+  // dt = 0.99 x the bound the check reports, max_relax_steps 20000; linear and Hertz, FIRE and
+  // damped, damping_normal 0 / 0.5 / 50 / 1e4, (mu, kt_over_kn) = (0, 0.5) / (0.5, 0.5) /
+  // (0.5, 100), random placement or a start compressed to <xi_n> = 0.33; and Hertz or linear
+  // from random starts at phi = 1.5 and 3 with no damping) found none: every run completed
+  // (exit 0) or ended by a guard with exit 3 — protocol.max_relax_steps, the no-progress guard,
+  // the phi cap ("does not jam (check contact.kn, protocol.dt and the start)") — and never
+  // reached the runaway bound (docs/engine.md, Blow-up detection: 2 x 10^6 x the start's energy).
+  // The check's factors (4 on a pair's normal mode, 8/3 on its tangential one) hold the
+  // packings' fastest modes (measured 2.1-3.0), Coulomb's cap bounds a tangential instability,
+  // and one of a Hertz start stiffer than the check's reference overlap saturates as contacts
+  // open. These are the strongest of those cases, through the CLI: the bound the check reports
+  // is refused, 0.99 of it runs and ends as documented with every stored state readable.
+  test::TempDir dir;
+  const std::string from = dir.file("from.h5");
+  write_run(from, test::overlapping_packing(100, 1.05, 8));  // Hertz: far stiffer than xi_ref
+  struct Case {
+    const char* name;
+    std::string contact, protocol, start;
+  };
+  const std::vector<Case> cases = {
+      {"undamped linear, damped relaxer", "damping_normal = 0\ndamping_tangential = 0\nfriction = 0",
+       "relaxer = \"damped\"", ""},
+      {"tangential modes (kt = 100 kn), FIRE", "damping_normal = 0\ndamping_tangential = 0\nkt_over_kn = 100",
+       "relaxer = \"fire\"", ""},
+      {"dashpot-dominated (damping_normal = 1e4)", "damping_normal = 1e4\ndamping_tangential = 5e3",
+       "relaxer = \"damped\"", ""},
+      {"Hertz start at overlaps ~0.2, undamped", "law = \"hertz\"\ndamping_normal = 0\ndamping_tangential = 0",
+       "relaxer = \"damped\"", fmt::format("[start]\nfrom = \"{}\"\n", from)},
+  };
+  for (const auto& c : cases) {
+    INFO(c.name);
+    const std::string scene = dir.file("s.toml"), out = dir.file("s.h5");
+    std::filesystem::remove(out);
+    const auto text = [&](const std::string& dt) {
+      return small_scene(100, c.contact, c.protocol + "\nmax_relax_steps = 5000\ndt = " + dt) + c.start;
+    };
+    test::write_text(scene, text("1e6"));
+    test::CommandResult r = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --force --threads 1"));
+    REQUIRE(r.exit_code == 2);
+    // Refused before any work. (With start.from the check runs once the start is read, after the
+    // run file was created: an empty run, 0 states, is left — reported, engine/apps side.)
+    if (c.start.empty()) CHECK(!std::filesystem::exists(out));
+    else if (std::filesystem::exists(out)) CHECK(core::RunReader(out).n_states() == 0);
+    const auto at = r.output.find("must be below ");
+    REQUIRE(at != std::string::npos);
+    const double bound = std::stod(r.output.substr(at + 14));
+    INFO("bound " << bound << ": " << r.output);
+    // Just past the bound (printed to 4 digits) is refused ...
+    test::write_text(scene, text(fmt::format("{:.6g}", bound * 1.001)));
+    const test::CommandResult past = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --force --threads 1"));
+    CHECK(past.exit_code == 2);
+    CHECK_THAT(past.output, Catch::Contains("protocol.dt = ") && Catch::Contains("must be below"));
+    // ... 0.99 of it runs, and ends as documented.
+    test::write_text(scene, text(fmt::format("{:.6g}", 0.99 * bound)));
+    r = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --force --threads 1"));
+    INFO(r.output);
+    CHECK((r.exit_code == 0 || r.exit_code == 3));
+    WARN(c.name << ": dt = 0.99 x " << bound << ", exit " << r.exit_code << ": "
+                << r.output.substr(r.output.rfind("jamkit generate") == std::string::npos ? 0 : r.output.rfind("jamkit generate")));
+    if (r.exit_code == 3) CHECK_THAT(r.output, Catch::Contains("protocol."));  // the key to change
+    CHECK_THAT(r.output, !Catch::Contains("internal error"));
+    if (std::filesystem::exists(out)) {
+      core::RunReader reader(out);
+      for (std::size_t k = 0; k < reader.n_states(); ++k) {
+        const core::StoredState s = reader.read_state(k);
+        CHECK(std::isfinite(s.info.max_residual));
+        for (double x : s.packing.x) REQUIRE(std::isfinite(x));
+      }
+    }
+  }
 }
