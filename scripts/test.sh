@@ -3,10 +3,10 @@
 # CI runs (.ci/run). Suites:
 #   normal        every test except [slow] in the normal build (build/)
 #   sanitize-ci   an AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/) of the
-#                 jamkit command and the core, solvers and network test binaries, and all of
-#                 their tests (unit, property, known-answer, and their CLI cases through the
-#                 sanitized command) plus the replay of every fuzzing corpus; not the engine,
-#                 apps, report and LAMMPS binaries (multi-minute simulations: docs/fuzzing.md)
+#                 fuzz replay driver (the core library: every reader of user input) and the
+#                 solvers test binary: the replay of every fuzzing corpus and past finding, and
+#                 every solvers test (unit, property, known-answer). Only these: a sanitized
+#                 build of the whole jamkit command does not fit CI's time (docs/fuzzing.md)
 #   sanitize      the whole suite in the sanitized build
 #   usage: scripts/test.sh [--normal | --sanitize-ci | --sanitize | --all]
 #     (no option: normal, then sanitize-ci — CI; --all: normal, then sanitize)
@@ -21,7 +21,7 @@ case "${1:-}" in
   *) echo "usage: scripts/test.sh [--normal | --sanitize-ci | --sanitize | --all]" >&2; exit 2 ;;
 esac
 # The test binaries of sanitize-ci (their CTest label is the binary's name) and the fuzz replays.
-ci_binaries=(jamkit_core_tests jamkit_solvers_tests jamkit_network_tests)
+ci_binaries=(jamkit_solvers_tests)
 scripts/install-deps.sh
 for s in "${suites[@]}"; do
   start=$SECONDS

@@ -10,13 +10,17 @@ set(JAMKIT_TEST_DEFS
   JAMKIT_BINARY="$<TARGET_FILE:jamkit>"
   JAMKIT_PYTHON="${JAMKIT_PYTHON}")
 
+# NO_CLI: the binary's tests never run the jamkit command, which it then does not wait for (the
+# sanitized CI subset builds it alone: scripts/test.sh).
 function(jamkit_add_tests name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "NO_CLI" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:jamkit_test_main>)
   target_link_libraries(${name} PRIVATE Catch2::Catch2 jamkit_warnings ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ${JAMKIT_TEST_DEFS})
-  add_dependencies(${name} jamkit)
+  if(NOT T_NO_CLI)
+    add_dependencies(${name} jamkit)
+  endif()
   # Labelled with the binary's name: scripts/test.sh selects the sanitized CI subset so.
   catch_discover_tests(${name} TEST_SPEC "~[slow]" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     PROPERTIES TIMEOUT 600 LABELS ${name})
@@ -53,7 +57,8 @@ jamkit_add_tests(jamkit_solvers_tests
     solvers/test_optimize.cpp
     solvers/test_min_norm.cpp
     solvers/test_linear_program.cpp
-  LIBS jamkit::solvers)
+  LIBS jamkit::solvers
+  NO_CLI)
 
 jamkit_add_tests(jamkit_report_tests
   SOURCES report/test_vtk.cpp report/test_report_cli.cpp

@@ -581,20 +581,20 @@ TEST_CASE("a run past the stability limit ends with exit 3 and readable states (
   for (std::size_t k = 0; k < reader.n_states(); ++k) CHECK(std::isfinite(reader.read_state(k).info.max_residual));
 }
 
-TEST_CASE("no runaway passes the dt check: its strongest cases end as documented", "[engine][cli]") {
-  // A sweep for a scene that passes every input check and still runs away (2026-12-17, N = 100,
-  // dt = 0.99 x the bound the check reports, max_relax_steps 20000; linear and Hertz, FIRE and
-  // damped, damping_normal 0 / 0.5 / 50 / 1e4, (mu, kt_over_kn) = (0, 0.5) / (0.5, 0.5) /
-  // (0.5, 100), random placement or a start compressed to <xi_n> = 0.33; and Hertz or linear
-  // from random starts at phi = 1.5 and 3 with no damping) found none: every run completed
-  // (exit 0) or ended by a guard with exit 3 — protocol.max_relax_steps, the no-progress guard,
-  // the phi cap ("does not jam (check contact.kn, protocol.dt and the start)") — and never
-  // reached the runaway bound (docs/engine.md, Blow-up detection: 2 x 10^6 x the start's energy).
-  // The check's factors (4 on a pair's normal mode, 8/3 on its tangential one) hold the
-  // packings' fastest modes (measured 2.1-3.0), Coulomb's cap bounds a tangential instability,
-  // and one of a Hertz start stiffer than the check's reference overlap saturates as contacts
-  // open. These are the strongest of those cases, through the CLI: the bound the check reports
-  // is refused, 0.99 of it runs and ends as documented with every stored state readable.
+// A sweep for scenes that pass every input check and still run away (2026-12-17, N = 100,
+// protocol.dt = 0.99 x the bound the check reports, max_relax_steps 20000; linear and Hertz,
+// FIRE and damped, damping_normal 0 / 0.5 / 50 / 1e4, (mu, kt_over_kn) = (0, 0.5) / (0.5, 0.5) /
+// (0.5, 100), random placement or a start compressed to <xi_n> = 0.33; 68 runs): every linear
+// and every undamped Hertz run completed (exit 0) or ended by a guard with exit 3
+// (protocol.max_relax_steps, the no-progress guard, the phi cap "does not jam (check
+// contact.kn, protocol.dt and the start)"). Hertz with damping_normal = 50 ran away (5 of 8:
+// the FIRE and damped relaxers, from placement and from the compressed start): the next test.
+// (So does Hertz with the automatic dt and damping_normal >= 2 at target_mean_overlap = 1e-4,
+// e.g. "blew up after 23 MD steps at dt = 1.056: check contact.kn" — reported, engine side.)
+TEST_CASE("scenes at 0.99 of the dt bound end as documented: exit 0 or 3 naming a protocol key", "[engine][cli]") {
+  // The strongest cases of the sweep above that did not run away, through the CLI: just past
+  // the bound the check reports is refused, 0.99 of it runs and ends as documented with every
+  // stored state readable.
   test::TempDir dir;
   const std::string from = dir.file("from.h5");
   write_run(from, test::overlapping_packing(100, 1.05, 8));  // Hertz: far stiffer than xi_ref
@@ -651,6 +651,39 @@ TEST_CASE("no runaway passes the dt check: its strongest cases end as documented
         CHECK(std::isfinite(s.info.max_residual));
         for (double x : s.packing.x) REQUIRE(std::isfinite(x));
       }
+    }
+  }
+}
+
+TEST_CASE("a scene that passes every check and runs away: exit 3, \"blew up\" naming protocol.dt", "[engine][cli]") {
+  // Hertz with strong contact damping (damping_normal = 50) and the user's protocol.dt at 0.99 of
+  // the bound the check reports: the relaxation at packing fraction ~0.73 (below jamming) runs
+  // away within ~700 MD steps. The blow-up detection stops it (docs/engine.md, Blow-up
+  // detection): exit 3, one line naming the packing fraction, the MD steps, dt and the key, the
+  // run file holding only intact states (none here: the run blew up before its first state).
+  test::TempDir dir;
+  const std::string scene = dir.file("h.toml"), out = dir.file("h.h5");
+  const std::string contact = "law = \"hertz\"\ndamping_normal = 50\ndamping_tangential = 25";
+  test::write_text(scene, small_scene(100, contact, "dt = 1e6"));
+  test::CommandResult r = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --threads 1"));
+  REQUIRE(r.exit_code == 2);
+  const auto at = r.output.find("must be below ");
+  REQUIRE(at != std::string::npos);
+  const double bound = std::stod(r.output.substr(at + 14));
+  const std::string dt = fmt::format("{:.6g}", 0.99 * bound);
+  test::write_text(scene, small_scene(100, contact, "dt = " + dt));
+  r = test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --threads 1"));
+  INFO("bound " << bound << ": " << r.output);
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains("blew up after") && Catch::Contains(fmt::format("at dt = {:.4g}", std::stod(dt))) &&
+                           Catch::Contains("check protocol.dt") && Catch::Contains("(blown_up)"));
+  CHECK_THAT(r.output, Catch::Contains("stored states are intact"));
+  if (std::filesystem::exists(out)) {
+    core::RunReader reader(out);
+    for (std::size_t k = 0; k < reader.n_states(); ++k) {
+      const core::StoredState s = reader.read_state(k);
+      CHECK(std::isfinite(s.info.max_residual));
+      for (double x : s.packing.x) REQUIRE(std::isfinite(x));
     }
   }
 }
