@@ -43,6 +43,7 @@ jamkit_add_tests(jamkit_network_tests
     network/test_relaxed_state.cpp
     network/test_stress.cpp
     network/test_clusters.cpp
+    network/pebble_reference.cpp
     network/test_scaling.cpp
   LIBS jamkit::network jamkit::cli_support)
 

@@ -36,7 +36,11 @@ PebbleGame::PebbleGame(std::int64_t n_vertices, int pebbles_per_vertex, int bala
   out_.assign(n * static_cast<std::size_t>(k_), -1);
   vis_.assign(n, 0);
   parent_.assign(n, -1);
-  block_.assign(n, -1);
+  bpar_.assign(n, -1);
+  boff_.assign(n, Gain{0, 0});
+  bbal_.assign(n, 0);
+  bcomplete_.assign(n, 0);
+  bsize_.assign(n, 0);
   pot_.assign(n, Gain{0, 0});
 }
 
@@ -84,7 +88,7 @@ bool PebbleGame::search(std::int32_t from) {
     for (std::size_t s = 0; s < deg; ++s) {
       const std::int32_t e = out_[x * k + s];
       const auto y = static_cast<std::size_t>(head_[static_cast<std::size_t>(e)]);
-      if (vis_[y] == stamp_ || (cstat_.size() == vis_.size() && cstat_[y] == cstamp_ && crigid_[y])) continue;
+      if (vis_[y] == stamp_) continue;
       ++steps_;
       vis_[y] = stamp_;
       parent_[y] = e;
@@ -176,10 +180,112 @@ bool PebbleGame::balanced(const std::vector<std::int32_t>& set, std::int32_t roo
   return ok;
 }
 
+std::int32_t PebbleGame::find(std::int32_t x) {
+  // Path halving would lose the offsets; full compression in two passes keeps them.
+  std::int32_t r = x;
+  Gain acc{0, 0};
+  while (bpar_[static_cast<std::size_t>(r)] != r) {
+    const Gain o = boff_[static_cast<std::size_t>(r)];
+    acc = Gain{acc[0] + o[0], acc[1] + o[1]};
+    r = bpar_[static_cast<std::size_t>(r)];
+  }
+  // acc = potential of x relative to r; rewrite the path to point at r.
+  std::int32_t y = x;
+  Gain rest = acc;
+  while (y != r) {
+    const auto uy = static_cast<std::size_t>(y);
+    const std::int32_t next = bpar_[uy];
+    const Gain o = boff_[uy];
+    bpar_[uy] = r, boff_[uy] = rest;
+    rest = Gain{rest[0] - o[0], rest[1] - o[1]};
+    y = next;
+  }
+  return r;
+}
+
+// A tight set R found by a failed search (closed, `l` pebbles, all on the new bond's ends) joins
+// the known blocks: R and a block B sharing s vertices, s >= 2 (k = 2) or s >= 1 (k = 3, a disk
+// with its rotation is a rigid body), span a rigid set: k|R u B| - 2 independent bonds when
+// either is (k,2)-tight, and a balanced one when both are balanced with potentials that agree
+// on the shared vertices up to one shift (checked only when B holds all its vertices; otherwise
+// they are not merged). A vertex stays in one block: R's vertices in blocks it does not merge
+// with stay there (R's block then misses them and is marked incomplete). Every block is a subset
+// of a rigid set with those properties, so a bond with both ends in one block is decided
+// without a search: redundant when the block is (k,2)-tight, or balanced and the bond's shift
+// is the potential difference; searched otherwise.
 void PebbleGame::new_block(const std::vector<std::int32_t>& set, bool is_balanced) {
-  const auto id = static_cast<std::int32_t>(block_balanced_.size());
-  block_balanced_.push_back(is_balanced ? 1 : 0);
-  for (std::int32_t x : set) block_[static_cast<std::size_t>(x)] = id;
+  if (rcount_.size() != bpar_.size()) {
+    rcount_.assign(bpar_.size(), 0);
+    rshift_.assign(bpar_.size(), Gain{0, 0});
+    rok_.assign(bpar_.size(), 0);
+    rstamp_.assign(bpar_.size(), 0);
+  }
+  ++rstamp_now_;
+  const int thr = k_ == 3 ? 1 : 2;
+  // Roots met, with the shift pot_R - pot_B on the shared vertices (consistent or not).
+  std::vector<std::int32_t> roots;
+  for (std::int32_t x : set) {
+    const auto ux = static_cast<std::size_t>(x);
+    if (bpar_[ux] < 0) continue;
+    const std::int32_t r = find(x);
+    const auto ur = static_cast<std::size_t>(r);
+    const Gain px = r == x ? Gain{0, 0} : boff_[ux];
+    const Gain sh{pot_[ux][0] - px[0], pot_[ux][1] - px[1]};
+    if (rstamp_[ur] != rstamp_now_) {
+      rstamp_[ur] = rstamp_now_, rcount_[ur] = 0, rshift_[ur] = sh, rok_[ur] = 1;
+      roots.push_back(r);
+    } else if (rshift_[ur] != sh) {
+      rok_[ur] = 0;
+    }
+    ++rcount_[ur];
+  }
+  // Which blocks merge with R.
+  bool bal = is_balanced, complete = true;
+  std::int32_t r0 = -1;
+  Gain c0{0, 0};
+  for (std::int32_t r : roots) {
+    const auto ur = static_cast<std::size_t>(r);
+    bool merge = rcount_[ur] >= thr;
+    if (merge && is_balanced && bbal_[ur]) merge = bcomplete_[ur] && rok_[ur];
+    if (!merge) {
+      rok_[ur] = 2;  // kept apart
+      complete = false;
+      continue;
+    }
+    rok_[ur] = 3;  // merged
+    if (!bbal_[ur]) bal = false;
+    if (!bcomplete_[ur]) complete = false;
+    if (r0 < 0 || bsize_[ur] > bsize_[static_cast<std::size_t>(r0)]) r0 = r, c0 = rshift_[ur];
+  }
+  if (r0 < 0) {  // a new root: R's first vertex in no block
+    for (std::int32_t x : set)
+      if (bpar_[static_cast<std::size_t>(x)] < 0) {
+        r0 = x;
+        c0 = pot_[static_cast<std::size_t>(x)];
+        const auto ux = static_cast<std::size_t>(x);
+        bpar_[ux] = x, boff_[ux] = Gain{0, 0}, bsize_[ux] = 1;
+        break;
+      }
+    if (r0 < 0) return;  // every vertex of R stays in a block it does not merge with
+  }
+  // Potentials of the merged block in r0's frame: pot_new = pot_R - c0 (pot_R = pot_B + shift_B).
+  const auto u0 = static_cast<std::size_t>(r0);
+  for (std::int32_t r : roots) {
+    const auto ur = static_cast<std::size_t>(r);
+    if (rok_[ur] != 3 || r == r0) continue;
+    bpar_[ur] = r0;
+    boff_[ur] = bal ? Gain{rshift_[ur][0] - c0[0], rshift_[ur][1] - c0[1]} : Gain{0, 0};
+    bsize_[u0] += bsize_[ur];
+  }
+  for (std::int32_t x : set) {
+    const auto ux = static_cast<std::size_t>(x);
+    if (bpar_[ux] >= 0) continue;
+    bpar_[ux] = r0;
+    boff_[ux] = bal ? Gain{pot_[ux][0] - c0[0], pot_[ux][1] - c0[1]} : Gain{0, 0};
+    ++bsize_[u0];
+  }
+  bbal_[u0] = bal ? 1 : 0;
+  bcomplete_[u0] = complete ? 1 : 0;
 }
 
 bool PebbleGame::add_bond(std::int32_t a, std::int32_t b, std::int32_t gx, std::int32_t gy) {
@@ -188,12 +294,15 @@ bool PebbleGame::add_bond(std::int32_t a, std::int32_t b, std::int32_t gx, std::
   bond_a_.push_back(a), bond_b_.push_back(b), bond_gain_.push_back(g);
   if (a == b) return false;  // a bond to the vertex's own image constrains nothing on the torus
   const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
-  // Inside a known rigid set: redundant when that set is unbalanced, or balanced and the bond
+  // Inside a known rigid set: redundant when that set is (k,2)-tight, or balanced and the bond
   // agrees with its potentials (an inconsistent bond may still be independent: searched).
-  if (block_[ua] >= 0 && block_[ua] == block_[ub]) {
-    if (!block_balanced_[static_cast<std::size_t>(block_[ua])]) return false;
-    const Gain d{pot_[ub][0] - pot_[ua][0], pot_[ub][1] - pot_[ua][1]};
-    if (d == g) return false;
+  if (bpar_[ua] >= 0 && bpar_[ub] >= 0) {
+    const std::int32_t ra = find(a), rb = find(b);
+    if (ra == rb) {
+      if (!bbal_[static_cast<std::size_t>(ra)]) return false;
+      const Gain pa = ra == a ? Gain{0, 0} : boff_[ua], pb = rb == b ? Gain{0, 0} : boff_[ub];
+      if (Gain{pb[0] - pa[0], pb[1] - pa[1]} == g) return false;
+    }
   }
   const auto accept = [&] {
     if (peb_[ua] > 0) insert_edge(a, b, g);
@@ -222,6 +331,175 @@ bool PebbleGame::add_bond(std::int32_t a, std::int32_t b, std::int32_t gx, std::
   return true;
 }
 
+int PebbleGame::probe(std::int32_t y, bool periodic_rule) {
+  ++searches_;
+  const auto k = static_cast<std::size_t>(k_);
+  const auto excluded = [&](std::size_t w) { return cstat_[w] == cstamp_ && crigid_[w] == 0; };
+  const auto member = [&](std::size_t w) { return cstat_[w] == cstamp_ && crigid_[w] == 1; };
+  // Marks the discovery path from w back to y excluded (each of them reaches what w reaches).
+  const auto exclude_path = [&](std::size_t w) {
+    for (std::int32_t z = static_cast<std::int32_t>(w); z >= 0; z = parent_[static_cast<std::size_t>(z)])
+      cstat_[static_cast<std::size_t>(z)] = cstamp_, crigid_[static_cast<std::size_t>(z)] = 0;
+  };
+  ++useen_stamp_;
+  const auto meets = [&](std::size_t w) {  // the periodic rule of clusters(): true = excluded
+    const std::int32_t g = ucl_[w];
+    if (g < 0) return false;
+    const auto ug = static_cast<std::size_t>(g);
+    if (utouch_[ug] == cstamp_ || useen_[ug] == useen_stamp_) return true;
+    useen_[ug] = useen_stamp_;
+    return false;
+  };
+  const auto uy = static_cast<std::size_t>(y);
+  vis_[uy] = stamp_;
+  parent_[uy] = -1;
+  if (periodic_rule && meets(uy)) return 2;
+  stack_.clear();
+  stack_.push_back(y);
+  while (!stack_.empty()) {
+    const auto x = static_cast<std::size_t>(stack_.back());
+    stack_.pop_back();
+    const std::size_t deg = k - peb_[x];
+    for (std::size_t s = 0; s < deg; ++s) {
+      const auto w = static_cast<std::size_t>(head_[static_cast<std::size_t>(out_[x * k + s])]);
+      if (vis_[w] == stamp_ || member(w)) continue;
+      ++steps_;
+      vis_[w] = stamp_;
+      parent_[w] = static_cast<std::int32_t>(x);
+      if (peb_[w] > 0 || excluded(w)) {
+        exclude_path(w);
+        return 1;
+      }
+      visited_.push_back(static_cast<std::int32_t>(w));
+      if (periodic_rule && meets(w)) return 2;
+      stack_.push_back(static_cast<std::int32_t>(w));
+    }
+  }
+  return 0;
+}
+
+// One cluster, from bond e0 with its ends' pebbles pinned (docs/rigidity.md): grows over the
+// bonds; a neighbour joins when no free pebble is reachable from it (the pebble graph is not
+// changed: reachability is all that is asked), with the failed search's reach V_w, and with 3
+// pinned only if the cluster plus V_w stays balanced.
+void PebbleGame::flood(std::size_t e0, bool need_balance, const std::vector<std::int64_t>& start,
+                       const std::vector<std::int32_t>& adj, std::vector<std::int64_t>& label, std::int64_t id) {
+  const std::int32_t u = bond_a_[e0], v = bond_b_[e0];
+  const auto uu = static_cast<std::size_t>(u), uv = static_cast<std::size_t>(v);
+  const auto other = [&](std::size_t e, std::int32_t x) { return bond_a_[e] == x ? bond_b_[e] : bond_a_[e]; };
+  const auto gain_from = [&](std::size_t e, std::int32_t x) {
+    return bond_a_[e] == x ? bond_gain_[e] : Gain{-bond_gain_[e][0], -bond_gain_[e][1]};
+  };
+  const auto in_members = [&](std::int32_t y) {
+    return cstat_[static_cast<std::size_t>(y)] == cstamp_ && crigid_[static_cast<std::size_t>(y)] == 1;
+  };
+  const auto touch = [&](std::int32_t x) {
+    if (need_balance && ucl_[static_cast<std::size_t>(x)] >= 0) utouch_[static_cast<std::size_t>(ucl_[static_cast<std::size_t>(x)])] = cstamp_;
+  };
+  const auto mark = [&](std::int32_t x) {
+    cstat_[static_cast<std::size_t>(x)] = cstamp_, crigid_[static_cast<std::size_t>(x)] = 1;
+    members_.push_back(x), queue_.push_back(x);
+    touch(x);
+  };
+  members_.clear(), queue_.clear();
+  cpot_[uu] = Gain{0, 0};
+  cpot_[uv] = bond_gain_[e0];
+  mark(u), mark(v);
+  for (std::size_t h = 0; h < queue_.size(); ++h) {
+    const std::int32_t x = queue_[h];
+    for (auto s = start[static_cast<std::size_t>(x)]; s < start[static_cast<std::size_t>(x) + 1]; ++s) {
+      const auto ex = static_cast<std::size_t>(adj[static_cast<std::size_t>(s)]);
+      const std::int32_t y = other(ex, x);
+      const auto uy = static_cast<std::size_t>(y);
+      if (cstat_[uy] == cstamp_) continue;
+      if (peb_[uy] > 0) {
+        cstat_[uy] = cstamp_, crigid_[uy] = 0;  // floppy with respect to (u, v)
+        continue;
+      }
+      ++stamp_;
+      vis_[uu] = vis_[uv] = stamp_;
+      visited_.clear();
+      const int found = probe(y, need_balance && k_ == 2);
+      if (found != 0) {
+        if (found == 2) ++unbalanced_tight_;
+        cstat_[uy] = cstamp_, crigid_[uy] = 0;  // floppy with respect to (u, v), or periodic rule
+        continue;
+      }
+      if (!need_balance) {
+        mark(y);
+        for (std::int32_t w : visited_)
+          if (!in_members(w)) mark(w);
+        continue;
+      }
+      ++vw_stamp_;
+      vw_[uy] = vw_stamp_;
+      for (std::int32_t w : visited_)
+        if (!in_members(w)) vw_[static_cast<std::size_t>(w)] = vw_stamp_;
+      const Gain gx = gain_from(ex, x);
+      cpot_[uy] = Gain{cpot_[static_cast<std::size_t>(x)][0] + gx[0], cpot_[static_cast<std::size_t>(x)][1] + gx[1]};
+      bfs_.assign(1, y);
+      // vw_ == vw_stamp_: in V_w; cstat_ == cstamp_ with crigid_ 2: given a potential (placed).
+      crigid_[uy] = 2, cstat_[uy] = cstamp_;
+      bool joins = true;
+      for (std::size_t q = 0; q < bfs_.size() && joins; ++q) {
+        const std::int32_t z = bfs_[q];
+        const Gain pz = cpot_[static_cast<std::size_t>(z)];
+        for (auto t = start[static_cast<std::size_t>(z)]; t < start[static_cast<std::size_t>(z) + 1]; ++t) {
+          const auto ez = static_cast<std::size_t>(adj[static_cast<std::size_t>(t)]);
+          const std::int32_t w = other(ez, z);
+          const auto uw = static_cast<std::size_t>(w);
+          const Gain gz = gain_from(ez, z);
+          const Gain want{pz[0] + gz[0], pz[1] + gz[1]};
+          const bool placed_w = cstat_[uw] == cstamp_ && crigid_[uw] != 0;  // member or placed
+          if (placed_w) {
+            if (cpot_[uw] != want) {
+              joins = false;
+              break;
+            }
+          } else if (vw_[uw] == vw_stamp_ && w != y) {
+            cpot_[uw] = want;
+            cstat_[uw] = cstamp_, crigid_[uw] = 2;
+            bfs_.push_back(w);
+          }
+        }
+      }
+      // Placed vertices: members when the set joins, unclassified otherwise (y excluded).
+      for (std::int32_t z : bfs_) {
+        const auto uz = static_cast<std::size_t>(z);
+        if (joins) crigid_[uz] = 1;
+        else cstat_[uz] = 0, crigid_[uz] = 0;
+      }
+      if (!joins) {  // the tight set with w winds around the box: w is not rigid with (u, v)
+        ++unbalanced_tight_;
+        cstat_[uy] = cstamp_, crigid_[uy] = 0;
+        continue;
+      }
+      for (std::int32_t z : bfs_) members_.push_back(z), queue_.push_back(z), touch(z);
+    }
+  }
+  for (std::int32_t x : members_)
+    for (auto s = start[static_cast<std::size_t>(x)]; s < start[static_cast<std::size_t>(x) + 1]; ++s) {
+      const auto e = static_cast<std::size_t>(adj[static_cast<std::size_t>(s)]);
+      if (label[e] < 0 && bond_a_[e] != bond_b_[e] && in_members(other(e, x))) label[e] = id;
+    }
+  label[e0] = id;
+  for (std::int32_t x : members_) {
+    std::int64_t& f = first_of_[static_cast<std::size_t>(x)];
+    if (f < 0 || e0 < static_cast<std::size_t>(f)) f = static_cast<std::int64_t>(e0), id_of_[static_cast<std::size_t>(x)] = id;
+  }
+  if (!need_balance && l_ == 3)  // a (k,2)-tight cluster: its vertices, for the periodic rule
+    for (std::int32_t x : members_) ucl_[static_cast<std::size_t>(x)] = static_cast<std::int32_t>(id);
+  cluster_sizes_.push_back(static_cast<std::int64_t>(members_.size()));
+}
+
+// Rigid clusters (Jacobs & Hendrickson; docs/rigidity.md). Two passes over the bonds: first the
+// clusters with only 2 pebbles on the bond's ends ((k,2)-tight sets: rigid, unbalanced,
+// vertex-disjoint), then the others (3 pinned: the union of the balanced tight sets holding the
+// bond). The periodic rule of the second pass: a balanced tight cluster C shares at most one
+// vertex with any (k,2)-tight cluster G (two shared vertices would make C u G (k,2)-tight, and
+// the bond's ends could not hold 3 pebbles), so once C holds a vertex of G the others are out,
+// and a search that meets them (or two vertices of one G) is ended: its start is not in C.
+// Ids are then given in the order of each cluster's lowest bond.
 std::vector<std::int64_t> PebbleGame::clusters() {
   const auto n = static_cast<std::size_t>(n_);
   const std::size_t nb = bond_a_.size();
@@ -242,123 +520,101 @@ std::vector<std::int64_t> PebbleGame::clusters() {
   cstat_.assign(n, 0);
   crigid_.assign(n, 0);
   cstamp_ = 0;
-  std::vector<Gain> cpot(n, Gain{0, 0});
-  std::vector<std::uint32_t> vw(n, 0);  // stamp: vertices of the current failed search's reach
-  std::uint32_t vw_stamp = 0;
-  std::vector<std::int32_t> members, queue, bfs;
-  const auto other = [&](std::size_t e, std::int32_t x) { return bond_a_[e] == x ? bond_b_[e] : bond_a_[e]; };
-  // Shift of bond e seen from x (towards its other end).
-  const auto gain_from = [&](std::size_t e, std::int32_t x) {
-    return bond_a_[e] == x ? bond_gain_[e] : Gain{-bond_gain_[e][0], -bond_gain_[e][1]};
-  };
-  std::int64_t next_id = 0;
-  for (std::size_t e0 = 0; e0 < nb; ++e0) {
-    if (label[e0] >= 0) continue;
-    const std::int32_t u = bond_a_[e0], v = bond_b_[e0];
-    if (u == v) {
-      label[e0] = next_id++;
-      cluster_sizes_.push_back(1);
-      continue;
+  cpot_.assign(n, Gain{0, 0});
+  vw_.assign(n, 0);
+  vw_stamp_ = 0;
+  ucl_.assign(n, -1);
+  first_of_.assign(n, -1);
+  id_of_.assign(n, -1);
+  std::vector<std::size_t> first_bond;  // lowest bond of each cluster, by id
+  std::vector<std::size_t> deferred;
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      utouch_.assign(first_bond.size(), 0);
+      useen_.assign(first_bond.size(), 0);
+      useen_stamp_ = 0;
     }
-    const auto uu = static_cast<std::size_t>(u), uv = static_cast<std::size_t>(v);
-    ++cstamp_;  // a new cluster: nothing blocks the searches until its vertices are marked
-    gather(u, v, l_);  // pinned: 3, or 2 inside a (k,2)-tight set
-    const int have = peb_[uu] + peb_[uv];
-    // With 3 pinned the cluster is the union of the balanced tight sets holding the bond; with 2,
-    // the (k,2)-tight set holding it (rigid, unbalanced: no potentials needed).
-    const bool need_balance = l_ == 3 && have >= 3;
-    const auto mark = [&](std::int32_t x) {
-      cstat_[static_cast<std::size_t>(x)] = cstamp_, crigid_[static_cast<std::size_t>(x)] = 1;
-      members.push_back(x), queue.push_back(x);
-    };
-    members.clear(), queue.clear();
-    cpot[uu] = Gain{0, 0};
-    cpot[uv] = bond_gain_[e0];
-    mark(u), mark(v);
-    const auto in_members = [&](std::int32_t y) {
-      return cstat_[static_cast<std::size_t>(y)] == cstamp_ && crigid_[static_cast<std::size_t>(y)];
-    };
-    // Grow over the bonds: a neighbour w is rigid with (u, v) iff no pebble can be brought to it
-    // while u and v keep theirs; the failed search's reach V_w is the smallest tight set with
-    // the cluster and w. With 3 pinned it joins only if the cluster plus V_w stays balanced
-    // (potentials extended from w's bond into the cluster, every bond among them checked);
-    // searches skip the cluster's vertices (no pebble can be reached through them).
-    for (std::size_t h = 0; h < queue.size(); ++h) {
-      const std::int32_t x = queue[h];
-      for (auto s = start[static_cast<std::size_t>(x)]; s < start[static_cast<std::size_t>(x) + 1]; ++s) {
-        const auto ex = static_cast<std::size_t>(adj[static_cast<std::size_t>(s)]);
-        const std::int32_t y = other(ex, x);
-        const auto uy = static_cast<std::size_t>(y);
-        if (cstat_[uy] == cstamp_) continue;
-        ++stamp_;
-        vis_[uu] = vis_[uv] = vis_[uy] = stamp_;
-        visited_.clear();
-        if (peb_[uy] > 0 || search(y)) {
-          cstat_[uy] = cstamp_, crigid_[uy] = 0;  // floppy with respect to (u, v)
-          continue;
+    const std::size_t count = pass == 0 ? nb : deferred.size();
+    for (std::size_t q = 0; q < count; ++q) {
+      const std::size_t e0 = pass == 0 ? q : deferred[q];
+      if (label[e0] >= 0) continue;
+      const std::int32_t u = bond_a_[e0], v = bond_b_[e0];
+      if (u == v) continue;  // after the others
+
+      ++cstamp_;  // a new cluster: nothing blocks the searches until its vertices are marked
+      // One pebble more than pinned on u and v: no tight set holds both, the cluster is their
+      // own bonds. Otherwise the reach of u and v holds no free pebble, so searches may stop at
+      // u and v (their out-edges lead nowhere else).
+      if (gather(u, v, l_ + 1)) {
+        const auto id = static_cast<std::int64_t>(first_bond.size());
+        first_bond.push_back(e0);
+        for (auto s = start[static_cast<std::size_t>(u)]; s < start[static_cast<std::size_t>(u) + 1]; ++s) {
+          const auto e = static_cast<std::size_t>(adj[static_cast<std::size_t>(s)]);
+          if (label[e] < 0 && (bond_a_[e] == v || bond_b_[e] == v)) label[e] = id;
         }
-        bool joins = true;
-        if (need_balance) {
-          ++vw_stamp;
-          vw[uy] = vw_stamp;
-          for (std::int32_t w : visited_)
-            if (!in_members(w)) vw[static_cast<std::size_t>(w)] = vw_stamp;
-          const Gain gx = gain_from(ex, x);
-          cpot[uy] = Gain{cpot[static_cast<std::size_t>(x)][0] + gx[0], cpot[static_cast<std::size_t>(x)][1] + gx[1]};
-          bfs.assign(1, y);
-          // vw == vw_stamp: in V_w; cstat_ == cstamp_ with crigid_ 2: given a potential (placed).
-          crigid_[uy] = 2, cstat_[uy] = cstamp_;
-          for (std::size_t q = 0; q < bfs.size() && joins; ++q) {
-            const std::int32_t z = bfs[q];
-            const Gain pz = cpot[static_cast<std::size_t>(z)];
-            for (auto t = start[static_cast<std::size_t>(z)]; t < start[static_cast<std::size_t>(z) + 1]; ++t) {
-              const auto ez = static_cast<std::size_t>(adj[static_cast<std::size_t>(t)]);
-              const std::int32_t w = other(ez, z);
-              const auto uw = static_cast<std::size_t>(w);
-              const Gain gz = gain_from(ez, z);
-              const Gain want{pz[0] + gz[0], pz[1] + gz[1]};
-              const bool placed_w = cstat_[uw] == cstamp_ && crigid_[uw] != 0;  // member or placed
-              if (placed_w) {
-                if (cpot[uw] != want) {
-                  joins = false;
-                  break;
-                }
-              } else if (vw[uw] == vw_stamp && w != y) {
-                cpot[uw] = want;
-                cstat_[uw] = cstamp_, crigid_[uw] = 2;
-                bfs.push_back(w);
-              }
-            }
-          }
-          // Placed vertices: members when the set joins, unclassified otherwise (y floppy).
-          for (std::int32_t z : bfs) {
-            const auto uz = static_cast<std::size_t>(z);
-            if (joins) crigid_[uz] = 1;
-            else cstat_[uz] = 0, crigid_[uz] = 0;
-          }
-          if (!joins) {  // the tight set with w winds around the box: w is not rigid with (u, v)
-            ++unbalanced_tight_;
-            cstat_[uy] = cstamp_, crigid_[uy] = 0;
-            continue;
-          }
-          for (std::int32_t z : bfs) members.push_back(z), queue.push_back(z);
-          continue;
+        label[e0] = id;
+        cluster_sizes_.push_back(2);
+        for (std::int32_t x : {u, v}) {
+          std::int64_t& f = first_of_[static_cast<std::size_t>(x)];
+          if (f < 0 || e0 < static_cast<std::size_t>(f)) f = static_cast<std::int64_t>(e0), id_of_[static_cast<std::size_t>(x)] = id;
         }
-        mark(y);
-        for (std::int32_t w : visited_)
-          if (!in_members(w)) mark(w);
+        continue;
       }
+      const bool need_balance = l_ == 3 && peb_[static_cast<std::size_t>(u)] + peb_[static_cast<std::size_t>(v)] >= 3;
+      if (pass == 0 && need_balance) {
+        deferred.push_back(e0);
+        continue;
+      }
+      const auto id = static_cast<std::int64_t>(first_bond.size());
+      first_bond.push_back(e0);
+      flood(e0, need_balance, start, adj, label, id);
     }
-    const std::int64_t id = next_id++;
-    for (std::int32_t x : members)
-      for (auto s = start[static_cast<std::size_t>(x)]; s < start[static_cast<std::size_t>(x) + 1]; ++s) {
-        const auto e = static_cast<std::size_t>(adj[static_cast<std::size_t>(s)]);
-        if (label[e] < 0 && in_members(other(e, x))) label[e] = id;
-      }
-    label[e0] = id;
-    cluster_sizes_.push_back(static_cast<std::int64_t>(members.size()));
   }
-  cstat_.clear(), crigid_.clear();  // searches outside clusters() block nothing
+  // A bond to a vertex's own image constrains nothing: it goes to the cluster with the lowest
+  // first bond below it among those holding the vertex, or alone (as when the clusters are
+  // grown in bond order).
+  for (std::size_t e = 0; e < nb; ++e) {
+    if (bond_a_[e] != bond_b_[e]) continue;
+    const auto x = static_cast<std::size_t>(bond_a_[e]);
+    if (first_of_[x] >= 0 && static_cast<std::size_t>(first_of_[x]) < e) {
+      label[e] = id_of_[x];
+    } else {
+      label[e] = static_cast<std::int64_t>(first_bond.size());
+      first_bond.push_back(e);
+      cluster_sizes_.push_back(1);
+    }
+  }
+  // Particles of each cluster: the distinct ends of its bonds (a vertex found rigid with a
+  // cluster whose bonds all lie in other clusters is not counted: it happens on the periodic
+  // box for the frictional game, where such a count depends on the pebbles' orientation).
+  {
+    std::vector<std::int64_t> seen(n, -1);
+    std::fill(cluster_sizes_.begin(), cluster_sizes_.end(), 0);
+    std::vector<std::size_t> by(nb);
+    for (std::size_t e = 0; e < nb; ++e) by[e] = e;
+    std::sort(by.begin(), by.end(), [&](std::size_t x, std::size_t y) { return label[x] < label[y]; });
+    for (std::size_t e : by)
+      for (std::int32_t x : {bond_a_[e], bond_b_[e]})
+        if (seen[static_cast<std::size_t>(x)] != label[e]) {
+          seen[static_cast<std::size_t>(x)] = label[e];
+          ++cluster_sizes_[static_cast<std::size_t>(label[e])];
+        }
+  }
+  // Ids in the order of the clusters' lowest bonds (a cluster's first bond in either pass is
+  // its lowest: every lower bond was labelled, or deferred and then labelled, before it).
+  std::vector<std::int64_t> order(first_bond.size());
+  for (std::size_t c = 0; c < order.size(); ++c) order[c] = static_cast<std::int64_t>(c);
+  std::sort(order.begin(), order.end(), [&](std::int64_t x, std::int64_t y) {
+    return first_bond[static_cast<std::size_t>(x)] < first_bond[static_cast<std::size_t>(y)];
+  });
+  std::vector<std::int64_t> rename(order.size()), sizes(order.size());
+  for (std::size_t c = 0; c < order.size(); ++c) {
+    rename[static_cast<std::size_t>(order[c])] = static_cast<std::int64_t>(c);
+    sizes[c] = cluster_sizes_[static_cast<std::size_t>(order[c])];
+  }
+  for (auto& id : label) id = rename[static_cast<std::size_t>(id)];
+  cluster_sizes_ = std::move(sizes);
+  cstat_.clear(), crigid_.clear(), ucl_.clear(), first_of_.clear(), id_of_.clear();
   return label;
 }
 

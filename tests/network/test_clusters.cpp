@@ -254,3 +254,97 @@ TEST_CASE("independent bonds equal the SPQR rank on the LAMMPS fixture", "[prope
   check_rank_equality(m.packing, 0.5);
   check_rank_equality(m.packing, 0.0);
 }
+
+#include "network/pebble_reference.hpp"
+
+namespace {
+// Random contact-like networks: n points in a unit box, bonds between pairs closer than r (on a
+// periodic box by the minimum image, the bond carrying the image shift), each kept with
+// probability `keep`; for k = 3 a bond is doubled (a non-sliding contact) unless drawn single.
+// Plus a few long bonds between random vertices with random shifts (winding cycles).
+std::vector<Bond> random_network(int n, double r, double keep, int k, double single, bool periodic, int extra,
+                                 std::uint64_t seed) {
+  std::uint64_t s = seed * 0x9E3779B97F4A7C15ull + 1;
+  const auto uniform = [&s] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(s >> 11) * 0x1.0p-53;
+  };
+  std::vector<double> x(static_cast<std::size_t>(n)), y(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) x[static_cast<std::size_t>(i)] = uniform(), y[static_cast<std::size_t>(i)] = uniform();
+  std::vector<Bond> bonds;
+  const auto add = [&](int a, int b, int gx, int gy) {
+    const int copies = k == 3 && uniform() >= single ? 2 : 1;
+    for (int c = 0; c < copies; ++c) bonds.push_back({a, b, gx, gy});
+  };
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      double dx = x[static_cast<std::size_t>(j)] - x[static_cast<std::size_t>(i)];
+      double dy = y[static_cast<std::size_t>(j)] - y[static_cast<std::size_t>(i)];
+      int gx = 0, gy = 0;
+      if (periodic) {
+        gx = dx > 0.5 ? -1 : dx < -0.5 ? 1 : 0, gy = dy > 0.5 ? -1 : dy < -0.5 ? 1 : 0;
+        dx += gx, dy += gy;
+      }
+      if (dx * dx + dy * dy < r * r && uniform() < keep) add(i, j, gx, gy);
+    }
+  for (int q = 0; q < extra; ++q) {
+    const int a = static_cast<int>(uniform() * n), b = static_cast<int>(uniform() * n);
+    add(a, b, periodic ? static_cast<int>(uniform() * 3) - 1 : 0, periodic ? static_cast<int>(uniform() * 3) - 1 : 0);
+  }
+  // Shuffle (the game's cost, not its result, depends on the order).
+  for (std::size_t q = bonds.size(); q > 1; --q)
+    std::swap(bonds[q - 1], bonds[static_cast<std::size_t>(uniform() * static_cast<double>(q))]);
+  return bonds;
+}
+}  // namespace
+
+TEST_CASE("pebble game: the same bonds and clusters as the reference game on random networks", "[property]") {
+  // The reference is the first, unoptimized game (tests/network/pebble_reference.cpp): the
+  // independent bonds (a matroid rank) and the clusters (unique) do not depend on how they are
+  // found, and the cluster ids follow the lowest bond of each cluster in both.
+  int compared = 0, nontrivial = 0, unbalanced = 0;
+  for (int k : {2, 3})
+    for (int trivial : {3, 2})
+      for (bool periodic : {false, true})
+        for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+          if (k == 2 && trivial == 2) continue;
+          const int n = 40 + static_cast<int>(seed % 4) * 40;
+          // Coordination near the rigidity transition: z ~ pi r^2 n keep.
+          const double r = std::sqrt((k == 2 ? 4.6 : 3.9) / (3.14159 * n * 0.8)) * (0.9 + 0.05 * static_cast<double>(seed % 5));
+          const auto bonds = random_network(n, r, 0.8, k, 0.15, periodic, static_cast<int>(seed % 3) * 3, seed);
+          INFO("k " << k << " trivial " << trivial << " periodic " << periodic << " seed " << seed << " n " << n
+                    << " bonds " << bonds.size());
+          PebbleGame fast(n, k, trivial);
+          test::ReferencePebbleGame ref(n, k, trivial);
+          for (const Bond& b : bonds) {
+            const bool f = fast.add_bond(b.a, b.b, b.gx, b.gy);
+            const bool r0 = ref.add_bond(b.a, b.b, b.gx, b.gy);
+            REQUIRE(f == r0);  // the same bonds independent, one by one
+          }
+          CHECK(fast.independent_bonds() == ref.independent_bonds());
+          CHECK(fast.free_pebbles() == ref.free_pebbles());
+          const auto lf = fast.clusters();
+          const auto lr = ref.clusters();
+          CHECK(lf == lr);
+          // Particles per cluster: the distinct ends of its bonds.
+          std::vector<std::set<int>> ends(ref.cluster_sizes().size());
+          for (std::size_t e = 0; e < lr.size(); ++e)
+            ends[static_cast<std::size_t>(lr[e])].insert({bonds[e].a, bonds[e].b});
+          std::vector<std::int64_t> sizes;
+          for (const auto& c : ends) sizes.push_back(static_cast<std::int64_t>(c.size()));
+          CHECK(fast.cluster_sizes() == sizes);
+          // The reference counts the vertices it found rigid with the bond; on the periodic box
+          // it can find some whose bonds all lie in other clusters (a count that depends on the
+          // pebbles' orientation: a cluster of one bond with 42 particles), elsewhere the two agree.
+          if (!periodic) CHECK(ref.cluster_sizes() == sizes);
+          ++compared;
+          if (std::any_of(ref.cluster_sizes().begin(), ref.cluster_sizes().end(), [](std::int64_t c) { return c >= 4; }))
+            ++nontrivial;
+          if (ref.unbalanced_tight_events() > 0) ++unbalanced;
+        }
+  CHECK(compared == 72);
+  // The networks exercise the cases: rigid clusters beyond triangles, and tight sets that wind
+  // around the box (the periodic rule).
+  CHECK(nontrivial > 20);
+  CHECK(unbalanced > 5);
+}

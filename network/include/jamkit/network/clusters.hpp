@@ -64,7 +64,16 @@ class PebbleGame {
   // Potentials over vertices marked reach_ (edges of the pebble graph among them); false when
   // some cycle has a non-zero gain. pot_ receives them relative to `root`.
   bool balanced(const std::vector<std::int32_t>& set, std::int32_t root);
+  // Known rigid sets ("blocks", a union-find over vertices with potentials): merge the tight set
+  // `set` (potentials pot_ when balanced) with the blocks it overlaps enough (clusters.cpp).
   void new_block(const std::vector<std::int32_t>& set, bool is_balanced);
+  std::int32_t find(std::int32_t x);              // root of x's block (x in one), pot in boff_
+  // clusters(): is a free pebble (or a vertex excluded from the cluster) reachable from y, the
+  // pinned ends and the members blocking? 1 yes, 0 no (visited_ = the reach), 2 excluded by
+  // the periodic rule (ucl_, clusters.cpp).
+  int probe(std::int32_t y, bool periodic_rule);
+  void flood(std::size_t e0, bool need_balance, const std::vector<std::int64_t>& start,
+             const std::vector<std::int32_t>& adj, std::vector<std::int64_t>& label, std::int64_t id);
 
   std::int64_t n_;
   int k_;
@@ -77,17 +86,36 @@ class PebbleGame {
   std::vector<Gain> bond_gain_;
   std::vector<std::uint32_t> vis_;
   std::uint32_t stamp_ = 0;
-  std::vector<std::int32_t> parent_;                // edge to a vertex in the current search
+  std::vector<std::int32_t> parent_;                // edge (vertex in probe) to a vertex in the current search
   std::vector<std::int32_t> stack_, visited_;
-  std::vector<std::int32_t> block_;                 // a known rigid set holding the vertex (-1)
-  std::vector<char> block_balanced_;
-  std::vector<Gain> pot_;                           // potential within block_ (balanced blocks)
+  // Blocks: bpar_ (-1: in none; a root is its own parent), boff_ (potential relative to the
+  // parent), per root: balanced (has a balanced tight spanning subgraph with these potentials)
+  // or (k,2)-tight, complete (holds every vertex of the set it stands for), size.
+  std::vector<std::int32_t> bpar_;
+  std::vector<Gain> boff_;
+  std::vector<char> bbal_, bcomplete_;
+  std::vector<std::int32_t> bsize_;
+  std::vector<std::int32_t> rcount_;                // scratch per root in new_block
+  std::vector<Gain> rshift_;
+  std::vector<char> rok_;
+  std::vector<std::uint32_t> rstamp_;
+  std::uint32_t rstamp_now_ = 0;
+  std::vector<Gain> pot_;                           // potential within the set of balanced()
   std::vector<std::int32_t> local_;                 // scratch index for balanced()
-  // clusters(): vertices found rigid with the pinned bond (cstat_ == cstamp_ && crigid_) are
-  // skipped by searches (no pebble can be reached through them).
+  // clusters(): cstat_ == cstamp_ classifies a vertex for the current cluster: crigid_ 1 member,
+  // 2 placed (balance check under way), 0 excluded (reaches a free pebble, or its tight set
+  // with the cluster is unbalanced); searches skip members and stop at excluded vertices.
   std::vector<std::uint32_t> cstat_;
   std::vector<char> crigid_;
   std::uint32_t cstamp_ = 0;
+  std::vector<std::int32_t> ucl_;                   // (k,2)-tight cluster holding the vertex (-1)
+  std::vector<std::uint32_t> utouch_, useen_;       // per such cluster: met by this cluster / this probe
+  std::uint32_t useen_stamp_ = 0;
+  std::vector<std::int64_t> first_of_, id_of_;      // lowest first bond of a cluster holding the vertex, its id
+  std::vector<Gain> cpot_;
+  std::vector<std::uint32_t> vw_;
+  std::uint32_t vw_stamp_ = 0;
+  std::vector<std::int32_t> members_, queue_, bfs_;
   std::vector<std::int64_t> cluster_sizes_;
   std::int64_t independent_ = 0, unbalanced_tight_ = 0, searches_ = 0, steps_ = 0;
 };
