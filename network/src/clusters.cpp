@@ -89,6 +89,14 @@ bool PebbleGame::search(std::int32_t from) {
       const std::int32_t e = out_[x * k + s];
       const auto y = static_cast<std::size_t>(head_[static_cast<std::size_t>(e)]);
       if (vis_[y] == stamp_) continue;
+      if (n_dead_ > 0 && bpar_[y] >= 0) {
+        const std::int32_t r = find(static_cast<std::int32_t>(y));
+        if (r == dead_[0] || r == dead_[1]) {
+          vis_[y] = stamp_;
+          skipped_[r == dead_[0] ? 0 : 1] = 1;
+          continue;
+        }
+      }
       ++steps_;
       vis_[y] = stamp_;
       parent_[y] = e;
@@ -110,12 +118,34 @@ bool PebbleGame::search(std::int32_t from) {
   return false;
 }
 
+// A (k,2)-tight block whose pebbles are all on u and v (2 of them on its vertices among u, v)
+// holds no other free pebble and has no edge leaving it (docs/rigidity.md): searches skip it
+// ("dead"), and a failed gather's tight set is the reach plus the skipped blocks.
+void PebbleGame::find_dead(std::int32_t u, std::int32_t v) {
+  n_dead_ = 0;
+  dead_[0] = dead_[1] = -1;
+  skipped_[0] = skipped_[1] = 0;
+  const std::int32_t ru = bpar_[static_cast<std::size_t>(u)] >= 0 ? find(u) : -1;
+  const std::int32_t rv = bpar_[static_cast<std::size_t>(v)] >= 0 ? find(v) : -1;
+  const int pu = peb_[static_cast<std::size_t>(u)], pv = peb_[static_cast<std::size_t>(v)];
+  const auto dead = [&](std::int32_t r, int pinned) {
+    if (r >= 0 && !bbal_[static_cast<std::size_t>(r)] && pinned >= 2) dead_[n_dead_++] = r;
+  };
+  if (ru >= 0 && ru == rv) {
+    dead(ru, pu + pv);
+  } else {
+    dead(ru, pu);
+    dead(rv, pv);
+  }
+}
+
 bool PebbleGame::gather(std::int32_t u, std::int32_t v, int target) {
   const auto uu = static_cast<std::size_t>(u), uv = static_cast<std::size_t>(v);
   while (peb_[uu] + peb_[uv] < target) {
     ++stamp_;
     vis_[uu] = vis_[uv] = stamp_;
     visited_.clear();
+    find_dead(u, v);
     if (peb_[uu] < k_ && search(u)) continue;
     if (peb_[uv] < k_ && search(v)) continue;
     return false;  // vis_ == stamp_ marks the reach set of u and v
@@ -245,7 +275,7 @@ void PebbleGame::new_block(const std::vector<std::int32_t>& set, bool is_balance
   Gain c0{0, 0};
   for (std::int32_t r : roots) {
     const auto ur = static_cast<std::size_t>(r);
-    bool merge = rcount_[ur] >= thr;
+    bool merge = rcount_[ur] >= thr || r == force_[0] || r == force_[1];
     if (merge && is_balanced && bbal_[ur]) merge = bcomplete_[ur] && rok_[ur];
     if (!merge) {
       rok_[ur] = 2;  // kept apart
@@ -310,13 +340,25 @@ bool PebbleGame::add_bond(std::int32_t a, std::int32_t b, std::int32_t gx, std::
     ++independent_;
     return true;
   };
-  if (gather(a, b, l_ + 1)) return accept();
+  const bool ok = gather(a, b, l_ + 1);
+  n_dead_ = 0;
+  if (ok) return accept();
   const int have = peb_[ua] + peb_[ub];
   std::vector<std::int32_t> reach{a, b};
   reach.insert(reach.end(), visited_.begin(), visited_.end());
+  // Skipped (k,2)-tight blocks belong to the tight set: it is unbalanced.
+  force_[0] = skipped_[0] ? dead_[0] : -1, force_[1] = skipped_[1] ? dead_[1] : -1;
+  const bool skipped = force_[0] >= 0 || force_[1] >= 0;
   if (have < l_ || l_ == 2) {  // a (k,2)-tight set holds a and b: rigid
     new_block(reach, false);
+    force_[0] = force_[1] = -1;
     return false;
+  }
+  if (skipped) {  // reach + bond: k|V| - 2 bonds, unbalanced, rigid
+    accept();
+    new_block(reach, false);
+    force_[0] = force_[1] = -1;
+    return true;
   }
   // reach is the smallest (k,3)-tight set holding a and b.
   if (balanced(reach, a)) {

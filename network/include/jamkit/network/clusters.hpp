@@ -68,6 +68,7 @@ class PebbleGame {
   // `set` (potentials pot_ when balanced) with the blocks it overlaps enough (clusters.cpp).
   void new_block(const std::vector<std::int32_t>& set, bool is_balanced);
   std::int32_t find(std::int32_t x);              // root of x's block (x in one), pot in boff_
+  void find_dead(std::int32_t u, std::int32_t v); // blocks a search for pebbles to u, v may skip
   // clusters(): is a free pebble (or a vertex excluded from the cluster) reachable from y, the
   // pinned ends and the members blocking? 1 yes, 0 no (visited_ = the reach), 2 excluded by
   // the periodic rule (ucl_, clusters.cpp).
@@ -95,6 +96,9 @@ class PebbleGame {
   std::vector<Gain> boff_;
   std::vector<char> bbal_, bcomplete_;
   std::vector<std::int32_t> bsize_;
+  std::int32_t dead_[2] = {-1, -1}, force_[2] = {-1, -1};
+  int n_dead_ = 0;
+  char skipped_[2] = {0, 0};
   std::vector<std::int32_t> rcount_;                // scratch per root in new_block
   std::vector<Gain> rshift_;
   std::vector<char> rok_;
