@@ -12,8 +12,9 @@
 //     potential difference of b and a in R (then R + bond is a balanced set over its count).
 //     Otherwise it is independent and R + bond is rigid and unbalanced.
 //   - 2 or fewer: a and b lie in a (k,2)-tight set, rigid and unbalanced; redundant.
-// Every such R is rigid afterwards and stays so when bonds are added; its vertices are labelled
-// with it (`block_`), so later bonds inside a known rigid set are decided without a search.
+// Every such R is rigid afterwards and stays so when bonds are added; it joins the known rigid
+// "blocks" (union-find with potentials, new_block), so later bonds inside a block are decided
+// without a search. (With a skipped block the tight set is unbalanced: see find_dead.)
 #include "jamkit/network/clusters.hpp"
 
 #include <algorithm>
