@@ -267,7 +267,19 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
     for (std::size_t k = 0; k < run.n_states(); ++k) {
       auto s = run.read_state(k);
       s.packing.friction = friction_of(run, s.packing);
-      vtk.add(k, s.packing, s.info.mean_overlap);
+      if (o.clusters) {  // the labels of jamkit rigidity --clusters (default network options)
+        const network::ForceNetwork net = network::build_force_network(s.packing, network::NetworkOptions{});
+        const network::ClusterReport c = network::rigid_clusters(net, {});
+        core::VtkClusterLabels lab{c.particle_cluster, c.contact_cluster, -1};
+        for (std::size_t id = 0; id < c.cluster_size.size(); ++id)
+          if (c.cluster_size[id] == c.largest_size) {
+            lab.largest = static_cast<std::int64_t>(id);  // the lowest id of the largest size
+            break;
+          }
+        vtk.add(k, s.packing, s.info.mean_overlap, &lab);
+      } else {
+        vtk.add(k, s.packing, s.info.mean_overlap);
+      }
       bar.update(k + 1);
     }
     const core::VtkReport rep = vtk.finish();

@@ -117,9 +117,14 @@ VtkSeriesWriter::VtkSeriesWriter(std::string dir, VtkOptions options)
   report_.bytes_written = 0;
 }
 
-VtkStateFiles VtkSeriesWriter::add(std::size_t k, const Packing& p, double mean_overlap) {
+VtkStateFiles VtkSeriesWriter::add(std::size_t k, const Packing& p, double mean_overlap,
+                                   const VtkClusterLabels* labels) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t n = p.size(), nc = p.contacts.size();
+  if (labels && (labels->particle_cluster.size() != n || labels->contact_cluster.size() != nc))
+    throw InputError(dir_, 0, "cluster labels", fmt::format("{} disks, {} contacts", labels->particle_cluster.size(),
+                                                            labels->contact_cluster.size()),
+                     fmt::format("must match the state's {} disks and {} contacts", n, nc));
   const double mu = std::isnan(options_.friction) ? p.friction : options_.friction;
   VtkStateFiles files;
   files.n_disks = n;
@@ -148,6 +153,13 @@ VtkStateFiles VtkSeriesWriter::add(std::size_t k, const Packing& p, double mean_
   vectors(out, "net_force", loads.force);
   doubles(out, "torque", loads.torque);
   integers(out, "Int32", "coordination", loads.coordination);
+  if (labels) {
+    std::vector<std::int32_t> in_largest(n);
+    for (std::size_t q = 0; q < n; ++q)
+      in_largest[q] = labels->largest >= 0 && labels->particle_cluster[q] == labels->largest ? 1 : 0;
+    integers(out, "Int64", "cluster", labels->particle_cluster);
+    integers(out, "Int32", "in_largest", in_largest);
+  }
   out += "      </PointData>\n      <Points>\n";
   std::vector<Vec2> centres(n);
   for (std::size_t q = 0; q < n; ++q) centres[q] = {p.x[q], p.y[q]};
@@ -184,6 +196,7 @@ VtkStateFiles VtkSeriesWriter::add(std::size_t k, const Packing& p, double mean_
   doubles(out, "ft", ft);
   doubles(out, "overlap", ov);
   if (files.has_eta) doubles(out, "eta", eta);
+  if (labels) integers(out, "Int64", "cluster", labels->contact_cluster);
   out += "      </CellData>\n      <Points>\n";
   vectors(out, "Points", ends);
   out += "      </Points>\n      <Lines>\n";

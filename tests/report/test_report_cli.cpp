@@ -57,6 +57,26 @@ TEST_CASE("report draws the analysis of a run and writes its VTK series", "[cli]
   CHECK_THAT(test::read_text(rep + "/report.md"), Catch::Contains("vtk/states.pvd"));
 }
 
+TEST_CASE("report --vtk --clusters labels disks and contacts with the rigid clusters", "[cli]") {
+  test::TempDir dir;
+  const std::string fx = make_fixture(dir, "full");
+  const std::string rep = dir.file("report");
+  const auto r = test::run_jamkit("report " + fx + "/run.h5 -o " + rep + " --vtk --clusters --no-figures");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  // The labels against jamkit rigidity --clusters --json of each state.
+  const auto v = test::run_command(kPython + " " + kPy + "check_vtk_clusters.py " + rep + "/vtk " + fx +
+                                   "/run.h5 " + JAMKIT_BINARY + " 4");
+  INFO(v.output);
+  CHECK(v.exit_code == 0);
+  CHECK_THAT(v.output, Catch::Contains("vtk cluster labels ok: 4 states"));
+  // Without --clusters: no label arrays.
+  const auto r2 = test::run_jamkit("report " + fx + "/run.h5 -o " + dir.file("plain") + " --vtk --no-figures");
+  REQUIRE(r2.exit_code == 0);
+  CHECK_THAT(test::read_text(dir.file("plain") + "/vtk/state_0_disks.vtp"), !Catch::Contains("in_largest"));
+  CHECK_THAT(test::read_text(rep + "/vtk/state_0_disks.vtp"), Catch::Contains("in_largest"));
+}
+
 TEST_CASE("report draws the states it is asked for", "[cli]") {
   test::TempDir dir;
   const std::string fx = make_fixture(dir, "full");

@@ -10,6 +10,9 @@
 //                           (minimum image: a contact crossing the boundary sticks out of the
 //                           box on i's side), cell data i, j, fn, ft, overlap and eta when mu > 0
 // and states.pvd lists them with timestep = <xi_n> (the state index if <xi_n> does not increase).
+// With rigid-cluster labels (jamkit report --vtk --clusters) the disks also carry point data
+// cluster (the largest rigid cluster holding the disk, -1 none) and in_largest (1 when that is
+// the state's largest cluster), the contacts cell data cluster (-1 outside the network).
 //
 //   core::VtkSeriesWriter vtk("out/vtk", {});
 //   for (k...) vtk.add(k, packing, info.mean_overlap);
@@ -42,6 +45,14 @@ struct VtkOptions {
   void validate() const;  // friction NaN or finite >= 0
 };
 
+// Rigid-cluster labels of one state (network::ClusterReport: particle_cluster, contact_cluster
+// and the id of the largest cluster), written as the arrays above when given.
+struct VtkClusterLabels {
+  std::vector<std::int64_t> particle_cluster;  // per disk (-1: in no cluster)
+  std::vector<std::int64_t> contact_cluster;   // per stored contact (-1: outside the network)
+  std::int64_t largest = -1;                   // id of the largest cluster (-1: none)
+};
+
 struct VtkStateFiles {
   std::string disks;            // path of state_<k>_disks.vtp
   std::string contacts;         // path of state_<k>_contacts.vtp
@@ -64,7 +75,8 @@ class VtkSeriesWriter {
  public:
   VtkSeriesWriter(std::string dir, VtkOptions options);
   // Writes the two files of state k; mean_overlap is its <xi_n> (the .pvd time).
-  VtkStateFiles add(std::size_t k, const Packing& p, double mean_overlap);
+  // labels: optional rigid-cluster labels (sizes p.size() and p.contacts.size(), else InputError).
+  VtkStateFiles add(std::size_t k, const Packing& p, double mean_overlap, const VtkClusterLabels* labels = nullptr);
   // Writes states.pvd listing every state added so far; returns what was written.
   VtkReport finish();
 
