@@ -10,6 +10,7 @@ add_library(jamkit_cli_support
   output_path.cpp
   packing_input.cpp
   progress.cpp
+  vtk.cpp
   study_ensemble.cpp
 )
 add_library(jamkit::cli_support ALIAS jamkit_cli_support)

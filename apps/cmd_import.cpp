@@ -39,7 +39,7 @@
 #include "jamkit/core/lammps_dump.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/core/scene.hpp"
-#include "jamkit/core/vtk.hpp"
+#include "jamkit/core/net_loads.hpp"
 
 namespace jamkit::apps {
 

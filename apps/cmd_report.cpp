@@ -31,7 +31,7 @@
 #include "progress.hpp"
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/core/scene.hpp"
-#include "jamkit/core/vtk.hpp"
+#include "vtk.hpp"
 
 extern char** environ;
 
@@ -263,7 +263,7 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
   }
 
   if (o.vtk) {
-    core::VtkSeriesWriter vtk((dir / "vtk").string(), {});
+    apps::VtkSeriesWriter vtk((dir / "vtk").string(), {});
     apps::Progress bar("vtk", run.n_states(), g.verbosity());
     for (std::size_t k = 0; k < run.n_states(); ++k) {
       auto s = run.read_state(k);
@@ -271,7 +271,7 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
       if (o.clusters) {  // the labels of jamkit rigidity --clusters (default network options)
         const network::ForceNetwork net = network::build_force_network(s.packing, network::NetworkOptions{});
         const network::ClusterReport c = network::rigid_clusters(net, {});
-        core::VtkClusterLabels lab{c.particle_cluster, c.contact_cluster, -1};
+        apps::VtkClusterLabels lab{c.particle_cluster, c.contact_cluster, -1};
         for (std::size_t id = 0; id < c.cluster_size.size(); ++id)
           if (c.cluster_size[id] == c.largest_size) {
             lab.largest = static_cast<std::int64_t>(id);  // the lowest id of the largest size
@@ -283,7 +283,7 @@ int run_report(const ReportOptions& o, const GlobalOptions& g) {
       }
       bar.update(k + 1);
     }
-    const core::VtkReport rep = vtk.finish();
+    const apps::VtkReport rep = vtk.finish();
     bar.finish();
     if (!g.quiet)
       fmt::print("report: {} ({} states, time = {}, {:.1f} MB, {:.2f} s)\n", rep.pvd, rep.n_states,

@@ -9,7 +9,7 @@ add_library(jamkit_core
   src/scene.cpp
   src/validate_packing.cpp
   src/study.cpp
-  src/vtk.cpp
+  src/net_loads.cpp
 )
 add_library(jamkit::core ALIAS jamkit_core)
 target_include_directories(jamkit_core PUBLIC

@@ -32,7 +32,7 @@ jamkit_add_tests(jamkit_core_tests
   SOURCES core/test_packing.cpp core/test_scene.cpp core/test_run_store.cpp core/test_cli.cpp core/test_shared.cpp
     core/test_input_validation.cpp
     core/test_study.cpp
-  LIBS jamkit::core)
+  LIBS jamkit::core jamkit::cli_support)
 
 jamkit_add_tests(jamkit_network_tests
   SOURCES network/test_rattlers.cpp
@@ -63,7 +63,7 @@ jamkit_add_tests(jamkit_solvers_tests
 
 jamkit_add_tests(jamkit_report_tests
   SOURCES report/test_vtk.cpp report/test_report_cli.cpp
-  LIBS jamkit::core)
+  LIBS jamkit::core jamkit::cli_support)
 target_compile_definitions(jamkit_report_tests PRIVATE JAMKIT_BUILD_DIR="${CMAKE_BINARY_DIR}")
 
 jamkit_add_tests(jamkit_engine_tests

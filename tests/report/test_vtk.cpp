@@ -6,7 +6,8 @@
 #include "helpers.hpp"
 #include "jamkit/core/error.hpp"
 #include "jamkit/core/run_store.hpp"
-#include "jamkit/core/vtk.hpp"
+#include "jamkit/core/net_loads.hpp"
+#include "vtk.hpp"
 
 using namespace jamkit;
 
@@ -65,10 +66,10 @@ TEST_CASE("VTK series is well-formed XML with the packing's values", "[unit]") {
   info.mean_overlap = 2e-3;
   w.append_state(p, info);
 
-  core::VtkSeriesWriter vtk(dir.file("vtk"), {});
+  apps::VtkSeriesWriter vtk(dir.file("vtk"), {});
   const auto files = vtk.add(0, p, 1e-3);
   vtk.add(1, p, 2e-3);
-  const core::VtkReport rep = vtk.finish();
+  const apps::VtkReport rep = vtk.finish();
   CHECK(files.n_disks == 3);
   CHECK(files.n_contacts == 2);
   CHECK(files.has_eta);
@@ -89,14 +90,14 @@ TEST_CASE("VTK times fall back to the state index and frictionless files have no
   test::TempDir dir;
   core::Packing p = three_disks();
   p.friction = 0.0;
-  core::VtkSeriesWriter vtk(dir.file("vtk"), {});
+  apps::VtkSeriesWriter vtk(dir.file("vtk"), {});
   const auto files = vtk.add(0, p, 0.0);  // <xi_n> = 0: not an increasing time
   vtk.add(1, p, 0.0);
-  const core::VtkReport rep = vtk.finish();
+  const apps::VtkReport rep = vtk.finish();
   CHECK_FALSE(files.has_eta);
   CHECK_FALSE(rep.time_is_mean_overlap);
   const std::string pvd = test::read_text(rep.pvd);
   CHECK_THAT(pvd, Catch::Contains("timestep=\"1\" part=\"1\" file=\"state_1_contacts.vtp\""));
   CHECK_THAT(test::read_text(files.contacts), !Catch::Contains("Name=\"eta\""));
-  CHECK_THROWS_AS(core::VtkSeriesWriter(dir.file("vtk"), {.friction = -1.0}), core::InputError);
+  CHECK_THROWS_AS(apps::VtkSeriesWriter(dir.file("vtk"), {.friction = -1.0}), core::InputError);
 }

@@ -1,4 +1,4 @@
-// jamkit::core VTK export — ParaView files of packings: VTK XML PolyData (.vtp) per state and a
+// jamkit::apps VTK export (the CLI's `report --vtk`) — ParaView files of packings: VTK XML PolyData (.vtp) per state and a
 // .pvd collection over <xi_n>.
 //
 // Hides the file format: callers hand over Packings; nothing VTK-specific leaks out (no VTK
@@ -14,9 +14,9 @@
 // cluster (the largest rigid cluster holding the disk, -1 none) and in_largest (1 when that is
 // the state's largest cluster), the contacts cell data cluster (-1 outside the network).
 //
-//   core::VtkSeriesWriter vtk("out/vtk", {});
+//   apps::VtkSeriesWriter vtk("out/vtk", {});
 //   for (k...) vtk.add(k, packing, info.mean_overlap);
-//   core::VtkReport rep = vtk.finish();  // writes out/vtk/states.pvd
+//   apps::VtkReport rep = vtk.finish();  // writes out/vtk/states.pvd
 #pragma once
 
 #include <cstddef>
@@ -26,17 +26,10 @@
 
 #include "jamkit/core/packing.hpp"
 
-namespace jamkit::core {
+namespace jamkit::apps {
 
-// Net contact force and torque on every disk (docs/run-file.md): for a contact (i, j) with
-// n = d_ij/|d_ij|, t = z x n, the force on i is -fn n + ft t and on j its opposite; the torque
-// on each disk is r * ft with its own radius. Uses the stored branch vectors.
-struct NetLoads {
-  std::vector<Vec2> force;      // [kn rbar]
-  std::vector<double> torque;   // [kn rbar^2]
-  std::vector<int> coordination;  // contacts with fn > 0 per disk
-};
-NetLoads net_contact_loads(const Packing& p);
+using core::Packing;
+using core::kNaN;
 
 struct VtkOptions {
   // Coulomb mu for eta = |ft| / (mu fn). NaN: take packing.friction. 0 or unknown after that:
@@ -92,4 +85,4 @@ class VtkSeriesWriter {
   VtkReport report_;
 };
 
-}  // namespace jamkit::core
+}  // namespace jamkit::apps

@@ -1,4 +1,4 @@
-#include "jamkit/core/vtk.hpp"
+#include "vtk.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -9,17 +9,18 @@
 #include <fmt/format.h>
 
 #include "jamkit/core/error.hpp"
+#include "jamkit/core/net_loads.hpp"
 
-namespace jamkit::core {
+namespace jamkit::apps {
+
+using core::InputError;
+using core::Packing;
+using core::Contact;
+using core::Vec2;
+using core::kNaN;
+using core::format_value;
 
 namespace {
-
-// Branch vector d_ij of a contact: the stored one, or the minimum image from the positions when
-// none is stored (a hand-built Packing with zero branch vectors).
-Vec2 branch(const Packing& p, const Contact& c) {
-  if (c.branch_x != 0.0 || c.branch_y != 0.0) return {c.branch_x, c.branch_y};
-  return p.box.minimum_image(p.x[c.j] - p.x[c.i], p.y[c.j] - p.y[c.i]);
-}
 
 // Shortest round-trip representation: the file holds exactly the doubles of the packing.
 template <class T, class F>
@@ -78,29 +79,6 @@ std::string field_data(const Packing& p, double mean_overlap) {
 
 }  // namespace
 
-NetLoads net_contact_loads(const Packing& p) {
-  NetLoads l;
-  l.force.assign(p.size(), Vec2{});
-  l.torque.assign(p.size(), 0.0);
-  l.coordination.assign(p.size(), 0);
-  for (const auto& c : p.contacts) {
-    const Vec2 d = branch(p, c);
-    const double len = std::hypot(d.x, d.y);
-    if (!(len > 0.0)) continue;  // coincident centres: no direction, no force to assign
-    const double nx = d.x / len, ny = d.y / len;
-    const double tx = -ny, ty = nx;  // t = z x n
-    // Force on i: -fn n + ft t; on j the opposite (docs/run-file.md).
-    const double fx = -c.fn * nx + c.ft * tx, fy = -c.fn * ny + c.ft * ty;
-    l.force[c.i].x += fx, l.force[c.i].y += fy;
-    l.force[c.j].x -= fx, l.force[c.j].y -= fy;
-    // Torque r * ft on both disks, same sign, each with its own radius.
-    l.torque[c.i] += p.radius[c.i] * c.ft;
-    l.torque[c.j] += p.radius[c.j] * c.ft;
-    if (c.fn > 0.0) ++l.coordination[c.i], ++l.coordination[c.j];
-  }
-  return l;
-}
-
 void VtkOptions::validate() const {
   if (!std::isnan(friction) && !(std::isfinite(friction) && friction >= 0.0))
     throw InputError("", 0, "VtkOptions.friction", format_value(friction), "must be NaN or >= 0");
@@ -136,7 +114,7 @@ VtkStateFiles VtkSeriesWriter::add(std::size_t k, const Packing& p, double mean_
   files.contacts = (std::filesystem::path(dir_) / contacts).string();
 
   // Disks: points with vertex cells so that ParaView renders them; glyph by `radius`.
-  const NetLoads loads = net_contact_loads(p);
+  const core::NetLoads loads = core::net_contact_loads(p);
   std::string out = header() + field_data(p, mean_overlap);
   out += fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"0\" "
                      "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
@@ -186,7 +164,7 @@ VtkStateFiles VtkSeriesWriter::add(std::size_t k, const Packing& p, double mean_
     ci[c] = q.i, cj[c] = q.j, fn[c] = q.fn, ft[c] = q.ft, ov[c] = q.overlap;
     // eta = |ft| / (mu fn) (docs/analysis.md); 0 for a contact without normal force.
     eta[c] = q.fn > 0.0 ? std::abs(q.ft) / (mu * q.fn) : 0.0;
-    const Vec2 d = branch(p, q);
+    const Vec2 d = core::contact_branch(p, q);
     ends[2 * c] = {p.x[q.i], p.y[q.i]};
     ends[2 * c + 1] = {p.x[q.i] + d.x, p.y[q.i] + d.y};
   }
@@ -247,4 +225,4 @@ VtkReport VtkSeriesWriter::finish() {
   return report_;
 }
 
-}  // namespace jamkit::core
+}  // namespace jamkit::apps
