@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """Bit-for-bit comparison of two jamkit output trees (analysis JSON/CSV, histogram and run HDF5
 files, report analysis files), ignoring wall-clock fields: JSON keys named `seconds`, `*_s`,
-`wall_seconds`, ..., CSV columns containing them, HDF5 attributes and datasets so named.
+`wall_seconds`, ..., CSV columns containing them, HDF5 attributes and datasets so named, and the
+run-file format's own attributes (format_version, git_hash, jamkit_version; strings compared as text,
+variable- or fixed-length).
 
   usage: compare_analysis.py DIR_A DIR_B        (every file present in DIR_A, by relative path)
   `source` (the input path) is ignored; keys present only in DIR_B are new keys, not differences.
@@ -24,6 +26,13 @@ def timing(key):
 
 # Keys that name the input file (two trees analyse two copies of one run file).
 IGNORE = {"source"}
+# The run-file format itself (1: variable-length strings, 2: fixed-length; docs/run-file.md)
+# and the build that wrote a file.
+FORMAT_KEYS = {"format_version", "git_hash", "jamkit_version"}
+
+
+def text(v):
+    return v.decode() if isinstance(v, (bytes, np.bytes_)) else v
 
 
 def same(a, b):
@@ -78,9 +87,11 @@ def cmp_h5(fa, fb, out):
                 return
             other = b[name]
             for k, v in obj.attrs.items():
-                if timing(k):
+                if timing(k) or k in FORMAT_KEYS:
                     continue
-                w = other.attrs.get(k)
+                # Strings: variable-length (str, run-file format 1) and fixed-length (bytes,
+                # format 2, docs/run-file.md) are the same text.
+                v, w = text(v), text(other.attrs.get(k))
                 if w is None or not np.array_equal(np.asarray(v), np.asarray(w), equal_nan=np.asarray(v).dtype.kind == "f"):
                     out.append(f"{fa}:{name}@{k}: {v!r} vs {w!r}")
             if isinstance(obj, h5py.Dataset):
