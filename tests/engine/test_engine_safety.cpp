@@ -591,6 +591,17 @@ TEST_CASE("a run past the stability limit ends with exit 3 and readable states (
 // the FIRE and damped relaxers, from placement and from the compressed start): the next test.
 // (So does Hertz with the automatic dt and damping_normal >= 2 at target_mean_overlap = 1e-4,
 // e.g. "blew up after 23 MD steps at dt = 1.056: check contact.kn" — reported, engine side.)
+// Every state a failed or stopped run left in `out` (if any) reads back with finite values.
+static void check_stored_states_finite(const std::string& out) {
+  if (!std::filesystem::exists(out)) return;
+  core::RunReader reader(out);
+  for (std::size_t k = 0; k < reader.n_states(); ++k) {
+    const core::StoredState s = reader.read_state(k);
+    CHECK(std::isfinite(s.info.max_residual));
+    for (double x : s.packing.x) REQUIRE(std::isfinite(x));
+  }
+}
+
 TEST_CASE("scenes at 0.99 of the dt bound end as documented: exit 0 or 3 naming a protocol key", "[engine][cli]") {
   // The strongest cases of the sweep above that did not run away, through the CLI: just past
   // the bound the check reports is refused, 0.99 of it runs and ends as documented with every
@@ -644,14 +655,7 @@ TEST_CASE("scenes at 0.99 of the dt bound end as documented: exit 0 or 3 naming 
                 << r.output.substr(r.output.rfind("jamkit generate") == std::string::npos ? 0 : r.output.rfind("jamkit generate")));
     if (r.exit_code == 3) CHECK_THAT(r.output, Catch::Contains("protocol."));  // the key to change
     CHECK_THAT(r.output, !Catch::Contains("internal error"));
-    if (std::filesystem::exists(out)) {
-      core::RunReader reader(out);
-      for (std::size_t k = 0; k < reader.n_states(); ++k) {
-        const core::StoredState s = reader.read_state(k);
-        CHECK(std::isfinite(s.info.max_residual));
-        for (double x : s.packing.x) REQUIRE(std::isfinite(x));
-      }
-    }
+    check_stored_states_finite(out);
   }
 }
 
@@ -678,12 +682,5 @@ TEST_CASE("a scene that passes every check and runs away: exit 3, \"blew up\" na
   CHECK_THAT(r.output, Catch::Contains("blew up after") && Catch::Contains(fmt::format("at dt = {:.4g}", std::stod(dt))) &&
                            Catch::Contains("check protocol.dt") && Catch::Contains("(blown_up)"));
   CHECK_THAT(r.output, Catch::Contains("stored states are intact"));
-  if (std::filesystem::exists(out)) {
-    core::RunReader reader(out);
-    for (std::size_t k = 0; k < reader.n_states(); ++k) {
-      const core::StoredState s = reader.read_state(k);
-      CHECK(std::isfinite(s.info.max_residual));
-      for (double x : s.packing.x) REQUIRE(std::isfinite(x));
-    }
-  }
+  check_stored_states_finite(out);
 }
