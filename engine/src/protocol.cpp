@@ -319,6 +319,16 @@ class Compression {
   bool searching_ = false;
 };
 
+// The start's Simulation, once the scene and the start configuration pass their checks.
+Simulation checked_simulation(const core::Scene& scene, const core::RunWriter& writer, const GenerateStart& start,
+                              const GenerateOptions& options) {
+  check_scene(scene);
+  check_start(start.packing,
+              start.resumed ? writer.path() : (scene.start.from.empty() ? scene.source : scene.start.from),
+              options.simulation);
+  return Simulation(start.packing, scene.contact, options.simulation);
+}
+
 Compression::Compression(const core::Scene& scene, core::RunWriter& writer, GenerateStart start,
                          const GenerateOptions& options)
     : scene_(scene),
@@ -326,12 +336,7 @@ Compression::Compression(const core::Scene& scene, core::RunWriter& writer, Gene
       writer_(writer),
       options_(options),
       start_(std::move(start)),
-      current_((check_scene(scene),
-                check_start(start_.packing,
-                            start_.resumed ? writer.path()
-                                           : (scene.start.from.empty() ? scene.source : scene.start.from),
-                            options.simulation),
-                Simulation(start_.packing, scene.contact, options.simulation))) {
+      current_(checked_simulation(scene, writer, start_, options)) {
   rep_.states_stored = 0, rep_.relaxations = 0, rep_.rejected_steps = 0, rep_.md_steps = 0;
   rep_.max_steps_states = 0, rep_.max_residual = 0.0, rep_.relax_s = 0.0;
   rep_.rebuilds = 0, rep_.rebuild_s = 0.0;
@@ -658,17 +663,10 @@ GenerateReport Compression::finish() {
 
 GenerateReport Compression::run() {
   if (start_.resumed) {
-    if (resume(*start_.resumed)) {
+    if (resume(*start_.resumed)) {  // the run was complete: nothing to do
       rep_.termination = core::Termination::target_reached;
-      rep_.states_total = static_cast<std::int64_t>(writer_.n_states());
       rep_.final_mean_overlap = start_.resumed->mean_overlap;
-      rep_.wall_s = seconds_since(t0_);
-      rep_.write_s = 0.0;
-      rep_.search_relaxations = search_relaxations_, rep_.search_md_steps = search_steps_, rep_.search_s = search_wall_;
-      rep_.above_relaxations = search_relaxations_ >= 0 ? relaxations_total_ - search_relaxations_ : -1;
-      rep_.above_md_steps = search_steps_ >= 0 ? total_steps_ - search_steps_ : -1;
-      rep_.above_s = wall_before_ - search_wall_;
-      return rep_;
+      return finish();
     }
   } else {
     relax_start();
