@@ -166,14 +166,26 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
   constexpr double kInc = 1.1, kDec = 0.5, kAlpha0 = 0.1, kFAlpha = 0.99;
   const double dt_max = fire ? o.fire_dt_max * o.dt : o.dt;
   const double dt_min = 0.02 * o.dt;
-  // FIRE's step cap now: dt_max, raised for Hertz as the stiffest contact softens.
+  // Hertz with the automatic dt: velocity Verlet's bound for a packing's fastest modes at the
+  // largest overlap present (docs/engine.md, Timestep and stability). dt was chosen at the
+  // reference overlap stiffness_overlap; a compression step can press contacts far deeper,
+  // where both the stiffness and the damping grow as sqrt(overlap), and a damping-limited dt
+  // would leave the bound. Infinite (never binding) for linear laws and a user's dt.
+  const double m_min = o.stiffness_overlap > 0.0 ? sim.min_mass() : 0.0;
+  const double r_max = o.stiffness_overlap > 0.0 ? sim.max_radius() : 0.0;
+  auto stable = [&](double xm) {
+    if (!(o.stiffness_overlap > 0.0) || !(xm > o.stiffness_overlap)) return kInfinity;
+    return contact_modes(sim.contact(), m_min, r_max, xm, drag).limit(kNormalModeFactor, kTangentialModeFactor);
+  };
+  // FIRE's step cap now: dt_max, raised for Hertz as the stiffest contact softens and lowered
+  // below Verlet's bound as it stiffens.
   auto cap = [&] {
     if (!(o.stiffness_overlap > 0.0)) return dt_max;
     const double xm = sim.sums().max_overlap;
     const double gain = xm > 0.0 ? std::sqrt(std::sqrt(o.stiffness_overlap / xm)) : kMaxStiffnessGain;
-    return dt_max * std::clamp(gain, 1.0, kMaxStiffnessGain);
+    return std::min(dt_max * std::clamp(gain, 1.0, kMaxStiffnessGain), stable(xm));
   };
-  double dt = o.dt, alpha = kAlpha0, max_dt = o.dt;
+  double dt = std::min(o.dt, stable(sim.sums().max_overlap)), alpha = kAlpha0, max_dt = dt;
   int n_pos = 0;
   bool reset = false;
   double dt_prev = dt, a = 1.0, b = 0.0;
@@ -243,7 +255,10 @@ RelaxReport relax_impl(Simulation& sim, const RelaxOptions& o) {
     gov.end_step(rebuilt);
     max_dt = std::max(max_dt, dt);
     ++step;
-    if (!fire) continue;
+    if (!fire) {
+      dt = std::min(o.dt, stable(sim.sums().max_overlap));
+      continue;
+    }
     dt_prev = dt;
     const double dt_cap = cap();
     dt = std::min(dt, dt_cap);  // a contact got stiffer (Hertz); dt_max otherwise, a no-op

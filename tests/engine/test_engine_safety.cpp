@@ -589,8 +589,8 @@ TEST_CASE("a run past the stability limit ends with exit 3 and readable states (
 // (protocol.max_relax_steps, the no-progress guard, the phi cap "does not jam (check
 // contact.kn, protocol.dt and the start)"). Hertz with damping_normal = 50 ran away (5 of 8:
 // the FIRE and damped relaxers, from placement and from the compressed start): the next test.
-// (So does Hertz with the automatic dt and damping_normal >= 2 at target_mean_overlap = 1e-4,
-// e.g. "blew up after 23 MD steps at dt = 1.056: check contact.kn" — reported, engine side.)
+// (So did Hertz with the automatic dt and damping_normal >= 2 at target_mean_overlap = 1e-4,
+// "blew up after 25 MD steps at dt = 1.056: check contact.kn": the test after the next.)
 // Every state a failed or stopped run left in `out` (if any) reads back with finite values.
 static void check_stored_states_finite(const std::string& out) {
   if (!std::filesystem::exists(out)) return;
@@ -683,4 +683,41 @@ TEST_CASE("a scene that passes every check and runs away: exit 3, \"blew up\" na
                            Catch::Contains("check protocol.dt") && Catch::Contains("(blown_up)"));
   CHECK_THAT(r.output, Catch::Contains("stored states are intact"));
   check_stored_states_finite(out);
+}
+
+TEST_CASE("Hertz with contact damping and the automatic dt completes (was a blow-up after ~20 MD steps)", "[engine][cli]") {
+  // The automatic dt is chosen at the reference overlap 4 max(target, 1e-4); with damping_normal
+  // >= 2 it is damping-limited with little margin, and a compression step pressing contacts far
+  // deeper (stiffness and damping both grow as sqrt(overlap)) left velocity Verlet's bound: exit 3
+  // after 20-25 MD steps at dt = 1.056 (damping 2 and 5), 0.558 (damping 20). The relaxers now
+  // keep dt below the bound at the largest overlap present (docs/engine.md, Timestep and
+  // stability): every run stores its states, converged.
+  test::TempDir dir;
+  for (const char* damping : {"damping_normal = 2\ndamping_tangential = 1", "damping_normal = 20\ndamping_tangential = 10"}) {
+    INFO(damping);
+    const std::string scene = dir.file("h.toml"), out = dir.file("h.h5");
+    test::write_text(scene, fmt::format(R"([system]
+n_particles = 100
+seed = 3
+[contact]
+law = "hertz"
+{}
+[protocol]
+first_mean_overlap = 1e-5
+target_mean_overlap = 1e-4
+states_per_decade = 2
+)",
+                                        damping));
+    const test::CommandResult r =
+        test::run_command(jamkit_cmd("-q generate " + scene + " -o " + out + " --force --threads 1"));
+    INFO(r.output);
+    CHECK(r.exit_code == 0);
+    core::RunReader reader(out);
+    CHECK(reader.n_states() == 3);
+    for (std::size_t k = 0; k < reader.n_states(); ++k) {
+      const core::StateInfo in = reader.read_state(k).info;
+      CHECK(in.termination == "converged");
+      CHECK(in.max_residual <= 1e-8);
+    }
+  }
 }
