@@ -434,6 +434,19 @@ RunAnalysis analyze_run(const core::RunReader& run, const std::vector<std::size_
   return out;
 }
 
+ordered_json power_law_json(const network::PowerLawFit& f) {
+  ordered_json j;
+  j["fitted"] = f.fitted;
+  if (!f.fitted) j["skipped_because"] = f.skipped_because;
+  j["n"] = f.n;
+  j["exponent"] = f.fitted ? num(f.exponent) : ordered_json(nullptr);
+  j["exponent_error"] = f.fitted ? num(f.exponent_error) : ordered_json(nullptr);
+  j["prefactor"] = f.fitted ? num(f.prefactor) : ordered_json(nullptr);
+  j["log_prefactor_error"] = f.fitted ? num(f.log_prefactor_error) : ordered_json(nullptr);
+  j["rms_log_residual"] = f.fitted ? num(f.rms_log_residual) : ordered_json(nullptr);
+  return j;
+}
+
 ordered_json scaling_json(const std::vector<ordered_json>& states) {
   network::ScalingInput in;
   const auto value = [](const ordered_json& j, const char* k) {
@@ -447,26 +460,14 @@ ordered_json scaling_json(const std::vector<ordered_json>& states) {
     in.mean_overlap.push_back(value(j, "mean_overlap"));
   }
   const network::JammingScaling s = network::fit_jamming_scaling(in);
-  const auto fit = [](const network::PowerLawFit& f) {
-    ordered_json j;
-    j["fitted"] = f.fitted;
-    if (!f.fitted) j["skipped_because"] = f.skipped_because;
-    j["n"] = f.n;
-    j["exponent"] = f.fitted ? num(f.exponent) : ordered_json(nullptr);
-    j["exponent_error"] = f.fitted ? num(f.exponent_error) : ordered_json(nullptr);
-    j["prefactor"] = f.fitted ? num(f.prefactor) : ordered_json(nullptr);
-    j["log_prefactor_error"] = f.fitted ? num(f.log_prefactor_error) : ordered_json(nullptr);
-    j["rms_log_residual"] = f.fitted ? num(f.rms_log_residual) : ordered_json(nullptr);
-    return j;
-  };
   ordered_json j;
   j["n_states"] = s.n_states;
   j["phi_J"] = s.pressure.fitted ? num(s.phi_j) : ordered_json(nullptr);
   j["phi_J_error"] = s.pressure.fitted ? num(s.phi_j_error) : ordered_json(nullptr);
-  j["pressure"] = fit(s.pressure);
-  j["delta_z"] = s.pressure.fitted ? fit(s.delta_z) : fit(network::PowerLawFit{false, "no phi_J", 0});
-  j["pressure_vs_overlap"] = fit(s.pressure_vs_overlap);
-  j["delta_z_vs_overlap"] = fit(s.delta_z_vs_overlap);
+  j["pressure"] = power_law_json(s.pressure);
+  j["delta_z"] = s.pressure.fitted ? power_law_json(s.delta_z) : power_law_json(network::PowerLawFit{false, "no phi_J", 0});
+  j["pressure_vs_overlap"] = power_law_json(s.pressure_vs_overlap);
+  j["delta_z_vs_overlap"] = power_law_json(s.delta_z_vs_overlap);
   return j;
 }
 

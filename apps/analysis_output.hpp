@@ -125,6 +125,9 @@ nlohmann::ordered_json analyze_state(const core::Packing& p, const core::StateIn
 // pressure, delta_z (against phi - phi_J), pressure_vs_overlap, delta_z_vs_overlap, each
 // {fitted, n, exponent, exponent_error, prefactor, log_prefactor_error, rms_log_residual}.
 nlohmann::ordered_json scaling_json(const std::vector<nlohmann::ordered_json>& states);
+// One fit of it: {fitted, skipped_because (when not fitted), n, exponent, exponent_error,
+// prefactor, log_prefactor_error, rms_log_residual}.
+nlohmann::ordered_json power_law_json(const network::PowerLawFit& fit);
 // Two lines of it for the terminal.
 std::string scaling_text(const nlohmann::ordered_json& scaling);
 

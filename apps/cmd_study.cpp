@@ -3,9 +3,10 @@
 //
 //   DIR/<scene>/seed-<k>.toml           the run's scene (the study's overrides and seed applied)
 //   DIR/<scene>/seed-<k>.h5             the run file (jamkit generate)
-//   DIR/<scene>/seed-<k>.analysis.json  jamkit analyze --all --json
+//   DIR/<scene>/seed-<k>.analysis.json  jamkit analyze --all --clusters --json
 //   DIR/<scene>/seed-<k>.done.json      written last: the run is finished (skipped when rerun)
 //   DIR/ensemble.json, DIR/ensemble.csv the ensemble over seeds at matched <xi_n>
+//   DIR/ensemble_scaling.csv            phi_J and the exponents per seed, over seeds, of the ensemble
 //
 // Each run is a child process (`jamkit generate`, `jamkit analyze`), so a run is exactly what a
 // user typing those commands gets, a blow-up stays inside its run, and Ctrl-C stops the run in
@@ -126,6 +127,7 @@ RunPaths paths_of(const fs::path& dir, const core::StudyScene& sc, std::uint64_t
 // The ensemble of one scene from its finished runs.
 ordered_json scene_ensemble(const core::StudyScene& sc, const fs::path& dir) {
   std::vector<SeedStates> seeds;
+  std::vector<ordered_json> run_scaling;  // each run's own phi_J and exponents (analyze --all)
   std::vector<std::string> run_files;
   ordered_json runs = ordered_json::array();
   for (const auto& run : sc.runs) {
@@ -138,6 +140,7 @@ ordered_json scene_ensemble(const core::StudyScene& sc, const fs::path& dir) {
     s.seed = run.seed;
     for (auto& st : a["states"]) s.states.push_back(std::move(st));
     seeds.push_back(std::move(s));
+    run_scaling.push_back(a.contains("scaling") ? a["scaling"] : ordered_json());
     run_files.push_back(p.run.string());
   }
   const core::ProtocolParams& pr = sc.runs.front().scene.protocol;
@@ -155,6 +158,7 @@ ordered_json scene_ensemble(const core::StudyScene& sc, const fs::path& dir) {
   const Matching m = match_states(seeds, grid);
   j["dropped_states"] = m.dropped;
   j["states"] = ensemble_states(seeds, grid);
+  j["scaling"] = ensemble_scaling(seeds, run_scaling, j["states"]);
   // P(f~n) averaged over seeds against pooled, at every matched state.
   std::vector<std::unique_ptr<core::RunReader>> readers;
   for (const auto& f : run_files) readers.push_back(std::make_unique<core::RunReader>(f));
@@ -259,8 +263,8 @@ int run_study(const StudyArgs& a, const GlobalOptions& g) {
         return rc == static_cast<int>(apps::ExitCode::bad_input) ? rc : static_cast<int>(apps::ExitCode::internal_error);
       }
       worst = std::max(worst, rc);
-      std::vector<std::string> an = {"-q", "analyze", p.run.string(), "--all", "--json", p.analysis.string(),
-                                     "--no-hist", "--fit-weights", a.fit_weights};
+      std::vector<std::string> an = {"-q", "analyze", p.run.string(), "--all", "--clusters", "--json",
+                                     p.analysis.string(), "--no-hist", "--fit-weights", a.fit_weights};
       const auto ta = std::chrono::steady_clock::now();
       const int rca = run_child(an, p.log);
       const double an_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
@@ -309,14 +313,16 @@ int run_study(const StudyArgs& a, const GlobalOptions& g) {
       "nearest point k of the protocol grid first_mean_overlap * 10^(k / states_per_decade); per seed the "
       "nearest state at k; observables as mean, standard error over seeds and count (docs/study.md)";
   ens["scenes"] = ordered_json::array();
-  std::string csv;
+  std::string csv, scaling_csv;
   for (const auto& sc : st.scenes) {
     ordered_json s = scene_ensemble(sc, dir);
     csv += ensemble_csv(sc.name, s["states"], csv.empty());
+    scaling_csv += ensemble_scaling_csv(sc.name, s["scaling"], scaling_csv.empty());
     ens["scenes"].push_back(std::move(s));
   }
   write_atomically(dir / "ensemble.json", ens.dump(1) + "\n");
   write_atomically(dir / "ensemble.csv", csv);
+  write_atomically(dir / "ensemble_scaling.csv", scaling_csv);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!g.quiet)
     fmt::print("study: {} runs of {} scenes in {:.1f} s -> {}\n", total, st.scenes.size(), wall,

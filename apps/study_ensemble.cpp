@@ -7,7 +7,9 @@
 
 #include <fmt/format.h>
 
+#include "analysis_output.hpp"
 #include "jamkit/network/analysis.hpp"
+#include "jamkit/network/scaling.hpp"
 
 namespace jamkit::apps {
 
@@ -189,6 +191,141 @@ std::string ensemble_csv(const std::string& scene, const ordered_json& states, b
     }
     out += "\n";
   }
+  return out;
+}
+
+namespace {
+
+// The four fits of a run's `scaling` (docs/analysis.md, "Jamming scaling").
+constexpr const char* kScalingFits[] = {"pressure", "delta_z", "pressure_vs_overlap", "delta_z_vs_overlap"};
+
+// A number of a JSON object, NaN when absent or null.
+double number_at(const ordered_json& j, const char* key) {
+  if (!j.is_object()) return kNaN;
+  const auto it = j.find(key);
+  return it != j.end() && it->is_number() ? it->get<double>() : kNaN;
+}
+
+bool fitted(const ordered_json& fit) {
+  if (!fit.is_object()) return false;
+  const auto it = fit.find("fitted");
+  return it != fit.end() && it->is_boolean() && it->get<bool>();
+}
+
+// One seed's entry of `scaling.seeds`: its run's fits, without the prefactors.
+ordered_json seed_scaling(std::uint64_t seed, const ordered_json& run) {
+  ordered_json j;
+  j["seed"] = seed;
+  const bool have = run.is_object() && run.contains("pressure");
+  const auto n_states = have ? run.find("n_states") : run.end();
+  j["n_states"] = have && n_states != run.end() ? *n_states : ordered_json(nullptr);
+  j["phi_J"] = num(have ? number_at(run, "phi_J") : kNaN);
+  j["phi_J_error"] = num(have ? number_at(run, "phi_J_error") : kNaN);
+  for (const char* name : kScalingFits) {
+    ordered_json f;
+    const ordered_json& rf = have && run.contains(name) ? run[name] : ordered_json();
+    f["fitted"] = fitted(rf);
+    if (!fitted(rf))
+      f["skipped_because"] = rf.is_object() && rf.contains("skipped_because")
+                                 ? rf["skipped_because"]
+                                 : ordered_json("the run's analysis has no scaling (jamkit analyze --all writes it)");
+    f["exponent"] = num(fitted(rf) ? number_at(rf, "exponent") : kNaN);
+    f["exponent_error"] = num(fitted(rf) ? number_at(rf, "exponent_error") : kNaN);
+    j[name] = f;
+  }
+  return j;
+}
+
+}  // namespace
+
+ordered_json ensemble_scaling(const std::vector<SeedStates>& seeds, const std::vector<ordered_json>& run_scaling,
+                              const ordered_json& states) {
+  ordered_json out;
+  ordered_json per_seed = ordered_json::array();
+  for (std::size_t a = 0; a < seeds.size(); ++a)
+    per_seed.push_back(seed_scaling(seeds[a].seed, a < run_scaling.size() ? run_scaling[a] : ordered_json()));
+  out["seeds"] = per_seed;
+  // Over seeds: a quantity of a seed counts only where its fit is `fitted` and the value finite;
+  // the other seeds are named.
+  struct Quantity {
+    const char* name;
+    const char* fit;
+    const char* key;  // in the seed's entry (phi_J) or in its fit (exponent)
+  };
+  const Quantity quantities[] = {{"phi_J", "pressure", nullptr},
+                                 {"pressure.exponent", "pressure", "exponent"},
+                                 {"delta_z.exponent", "delta_z", "exponent"},
+                                 {"pressure_vs_overlap.exponent", "pressure_vs_overlap", "exponent"},
+                                 {"delta_z_vs_overlap.exponent", "delta_z_vs_overlap", "exponent"}};
+  ordered_json over = ordered_json::object();
+  for (const Quantity& q : quantities) {
+    std::vector<double> values;
+    ordered_json excluded = ordered_json::array();
+    for (const auto& s : per_seed) {
+      const ordered_json& f = s[q.fit];
+      const double v = q.key ? number_at(f, q.key) : number_at(s, "phi_J");
+      if (fitted(f) && std::isfinite(v)) values.push_back(v);
+      else excluded.push_back(s["seed"]);
+    }
+    const MeanSem r = mean_sem(values);
+    over[q.name] = {{"mean", num(r.mean)}, {"sem", num(r.sem)}, {"n", r.n}, {"excluded_seeds", excluded}};
+  }
+  out["over_seeds"] = over;
+  // The ensemble-averaged p and delta_z against the mean <xi_n>, at the matched states where every
+  // seed with states is present (a mean over fewer seeds would move with who is missing).
+  std::int64_t with_states = 0;
+  for (const auto& s : seeds) with_states += s.states.empty() ? 0 : 1;
+  ordered_json points = ordered_json::array();
+  std::vector<double> xi, p, dz;
+  for (const auto& st : states) {
+    if (st["n_seeds"].get<std::int64_t>() != with_states) continue;
+    const ordered_json& obs = st["observables"];
+    const auto get = [&](const char* key) {
+      const auto it = obs.find(key);
+      return it != obs.end() ? *it : ordered_json{{"mean", nullptr}, {"sem", nullptr}, {"n", 0}};
+    };
+    const ordered_json x = get("mean_overlap"), pr = get("pressure"), d = get("delta_z");
+    const auto all = [&](const ordered_json& o) {
+      return o["n"].get<std::int64_t>() == with_states ? number_at(o, "mean") : kNaN;
+    };
+    xi.push_back(all(x)), p.push_back(all(pr)), dz.push_back(all(d));
+    points.push_back({{"grid_index", st["grid_index"]}, {"mean_overlap", x}, {"pressure", pr}, {"delta_z", d}});
+  }
+  ordered_json fit;
+  fit["n_seeds"] = with_states;
+  fit["points"] = points;
+  fit["pressure_vs_overlap"] = power_law_json(network::fit_power_law(xi, p));
+  fit["delta_z_vs_overlap"] = power_law_json(network::fit_power_law(xi, dz));
+  out["ensemble_fit"] = fit;
+  return out;
+}
+
+std::string ensemble_scaling_csv(const std::string& scene, const ordered_json& scaling, bool header) {
+  std::string out;
+  if (header) {
+    out += "scene,row,seed,n,phi_J,phi_J_error";
+    for (const char* f : kScalingFits) out += fmt::format(",{0}.exponent,{0}.exponent_error", f);
+    out += "\n";
+  }
+  const auto cell = [](double v) { return std::isfinite(v) ? fmt::format("{}", v) : std::string("NaN"); };
+  for (const auto& s : scaling["seeds"]) {
+    out += fmt::format("{},seed,{},{},{},{}", scene, s["seed"].get<std::uint64_t>(), cell(number_at(s, "n_states")),
+                       cell(number_at(s, "phi_J")), cell(number_at(s, "phi_J_error")));
+    for (const char* f : kScalingFits)
+      out += "," + cell(number_at(s[f], "exponent")) + "," + cell(number_at(s[f], "exponent_error"));
+    out += "\n";
+  }
+  const ordered_json& over = scaling["over_seeds"];
+  for (const char* stat : {"mean", "sem", "n"}) {
+    out += fmt::format("{},{},NaN,NaN,{},NaN", scene, stat, cell(number_at(over["phi_J"], stat)));
+    for (const char* f : kScalingFits) out += "," + cell(number_at(over[std::string(f) + ".exponent"], stat)) + ",NaN";
+    out += "\n";
+  }
+  const ordered_json& e = scaling["ensemble_fit"];
+  out += fmt::format("{},ensemble_fit,NaN,{},NaN,NaN,NaN,NaN,NaN,NaN", scene, e["points"].size());
+  for (const char* f : {"pressure_vs_overlap", "delta_z_vs_overlap"})
+    out += "," + cell(number_at(e[f], "exponent")) + "," + cell(number_at(e[f], "exponent_error"));
+  out += "\n";
   return out;
 }
 

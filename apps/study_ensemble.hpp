@@ -68,6 +68,31 @@ nlohmann::ordered_json ensemble_states(const std::vector<SeedStates>& seeds, con
 // <key>.mean, <key>.sem, <key>.n for every observable (union over states, first-seen order).
 std::string ensemble_csv(const std::string& scene, const nlohmann::ordered_json& states, bool header);
 
+// Jamming scaling over a scene's seeds (docs/study.md, "Jamming scaling over the ensemble"), from
+// each run's own `scaling` (`jamkit analyze --all`, docs/analysis.md; null when the analysis has
+// none) and the scene's ensemble_states:
+//   seeds:        per seed its n_states, phi_J, phi_J_error and the four fits' {fitted,
+//                 exponent, exponent_error} (skipped_because when not fitted);
+//   over_seeds:   phi_J, pressure.exponent, delta_z.exponent, pressure_vs_overlap.exponent,
+//                 delta_z_vs_overlap.exponent as {mean, sem, n, excluded_seeds}: a seed whose fit
+//                 of that quantity is `fitted: false` (phi_J and pressure: the 3-parameter fit;
+//                 delta_z: its fit at that phi_J; the others: their own) or has no value is left
+//                 out and named in excluded_seeds;
+//   ensemble_fit: the mean p and mean delta_z of the matched states every seed (with states) is
+//                 present at, against the mean <xi_n> (`mean_overlap`) there, fitted as the run's
+//                 own pressure_vs_overlap and delta_z_vs_overlap are (network::fit_power_law): the
+//                 points {grid_index, mean_overlap, pressure, delta_z} ({mean, sem, n}) and the fits.
+nlohmann::ordered_json ensemble_scaling(const std::vector<SeedStates>& seeds,
+                                        const std::vector<nlohmann::ordered_json>& run_scaling,
+                                        const nlohmann::ordered_json& states);
+
+// CSV of the scaling of every scene (DIR/ensemble_scaling.csv): columns scene, row, seed, n, then
+// phi_J, phi_J_error and <fit>.exponent, <fit>.exponent_error of pressure, delta_z,
+// pressure_vs_overlap, delta_z_vs_overlap. Rows: `seed` (one per seed, n = its states), `mean`,
+// `sem`, `n` (over seeds; the errors columns empty) and `ensemble_fit` (n = points; only the two
+// vs_overlap fits). Empty cells are NaN.
+std::string ensemble_scaling_csv(const std::string& scene, const nlohmann::ordered_json& scaling, bool header);
+
 // P(f~n) of one matched state from the normal forces (fn > 0) of each seed's state, on common
 // edges (linear [0, largest f~n of all seeds], logarithmic [log_min, largest]):
 //   averaged: each seed's fn normalised by its own <fn>, its density, then mean and standard error

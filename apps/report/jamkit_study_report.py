@@ -12,6 +12,8 @@ against pooled. Writes into OUT:
   study_fig4_mobilization     R_f of weak and strong contacts, Delta z = z - z_iso
   study_fig5_correlation      Pearson(fn, eta) of weak and strong contacts
   study_pooled_vs_averaged    P(f~n) of the first scene: averaged over seeds against pooled
+  study_scaling               p and Delta z against <xi_n> (mean over seeds, the ensemble's power
+                              laws) and phi_J of every seed with its scene's mean
   study.md                    the runs (wall time, MD steps) and a table per scene
   study_figure_data.json      every array drawn
 Error bars are standard errors over seeds. A fit that failed or ended on a bound in a seed is not
@@ -151,6 +153,148 @@ def pooled_vs_averaged(rec, out, fmts, scene):
     return True
 
 
+def fit_label(f):
+    e, err = num(f.get("exponent")), num(f.get("exponent_error"))
+    return f"exponent {e:.3f} ± {err:.3f}" if math.isfinite(err) else f"exponent {e:.3f}"
+
+
+def scaling_figure(rec, out, fmts, scenes):
+    """p and Delta z against <xi_n> per scene (the ensemble fit's points with their standard errors
+    over seeds, hollow: matched states some seed lacks, not fitted; lines: the fitted power laws),
+    and phi_J of every seed (its fit error) with the mean +- s.e. over seeds (docs/study.md)."""
+    name = "study_scaling"
+    with_scaling = [sc for sc in scenes if isinstance(sc.get("scaling"), dict)]
+    if not with_scaling:
+        rec.miss(name, None, "no scaling in the ensemble (written by jamkit study)")
+        return False
+    fig, axs = plt.subplots(1, 3, figsize=(15, 4.3))
+    for ax, key, label in ((axs[0], "pressure", "p"), (axs[1], "delta_z", r"$\Delta z = z - z_{iso}$")):
+        drawn = False
+        for q, sc in enumerate(with_scaling):
+            ens = sc["scaling"]["ensemble_fit"]
+            color, marker = f"C{q % 10}", MARKERS[q % len(MARKERS)]
+            used = {p["grid_index"] for p in ens["points"]}
+            x, y, e = [], [], []
+            for p in ens["points"]:
+                xv, yv = num(p["mean_overlap"]["mean"]), num(p[key]["mean"])
+                if xv > 0 and yv > 0:
+                    x.append(xv), y.append(yv), e.append(num(p[key]["sem"]))
+            x, y, e = np.array(x), np.array(y), np.array(e)
+            # the other matched states: fewer seeds, not in the fit
+            ox, oy = [], []
+            for st in sc["states"]:
+                o = st["observables"].get(key)
+                if st["grid_index"] in used or not o or o["n"] == 0:
+                    continue
+                xv, yv = xi_of(st), num(o["mean"])
+                if xv > 0 and yv > 0:
+                    ox.append(xv), oy.append(yv)
+            f = ens.get(key + "_vs_overlap") or {}
+            a, ex = num(f.get("prefactor")), num(f.get("exponent"))
+            fx = np.geomspace(x.min(), x.max(), 50) if len(x) else np.array([])
+            if len(x):
+                drawn = True
+                ee = np.where(np.isfinite(e), e, 0.0)
+                ax.errorbar(x, y, yerr=jr.log_yerr(y, ee) if np.any(ee > 0) else None, fmt=marker, ms=4,
+                            capsize=2, color=color, label=f"{sc['label']} ({ens['n_seeds']} seeds)")
+            if ox:
+                ax.plot(ox, oy, marker, ms=4, mfc="none", color=color)
+            if len(fx) and math.isfinite(a) and math.isfinite(ex):
+                ax.plot(fx, a * fx ** ex, "-", lw=1, color=color, label="fit: " + fit_label(f))
+            rec.put(name, key, sc["name"], xi=x, mean=y, sem=e, other_xi=ox, other_mean=oy, fit_x=fx,
+                    fit=(a * fx ** ex).tolist() if len(fx) and math.isfinite(a) and math.isfinite(ex) else [],
+                    exponent=ex, exponent_error=num(f.get("exponent_error")))
+        if drawn:
+            ax.plot([], [], "o", mfc="none", color="0.4", label="hollow: states some seed lacks (not fitted)")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.legend(fontsize=7)
+        else:
+            rec.miss(name, ax, f"no {key} at a state every seed reached")
+        ax.set_xlabel(XI)
+        ax.set_ylabel(label)
+    ax = axs[2]
+    labels = []
+    shown = []  # phi_J values and means +- s.e.: the axis range (a seed's undetermined fit error is clipped)
+    clipped = []
+    for q, sc in enumerate(with_scaling):
+        s = sc["scaling"]
+        color, marker = f"C{q % 10}", MARKERS[q % len(MARKERS)]
+        seeds = [r for r in s["seeds"] if r["pressure"]["fitted"] and math.isfinite(num(r.get("phi_J")))]
+        n = len(seeds)
+        offsets = np.linspace(-0.15, 0.15, n) if n > 1 else np.zeros(n)
+        pj = np.array([num(r["phi_J"]) for r in seeds])
+        pe = np.array([num(r.get("phi_J_error")) for r in seeds])
+        shown += list(pj)
+        if n:
+            ax.errorbar(q + offsets, pj, yerr=np.where(np.isfinite(pe), pe, 0.0), fmt=marker, ms=4, capsize=2,
+                        color=color, label=sc["label"])
+            for xo, yv, r in zip(q + offsets, pj, seeds):
+                ax.annotate(str(r["seed"]), (xo, yv), textcoords="offset points", xytext=(4, 2), fontsize=6)
+        m = s["over_seeds"]["phi_J"]
+        mean, sem = num(m["mean"]), num(m["sem"])
+        if math.isfinite(mean):
+            shown += [mean - sem, mean + sem] if math.isfinite(sem) else [mean]
+            ax.errorbar([q + 0.3], [mean], yerr=[sem] if math.isfinite(sem) else None, fmt="_", ms=14, capsize=4,
+                        color="k")
+        excl = m.get("excluded_seeds", [])
+        labels.append(sc["name"] + (f"\n(seeds {', '.join(map(str, excl))}: no fit)" if excl else ""))
+        rec.put(name, "phi_J", sc["name"], seeds=[r["seed"] for r in seeds], phi_J=pj, phi_J_error=pe, mean=mean,
+                sem=sem, n=m["n"], excluded_seeds=excl)
+    if shown:
+        lo, hi = min(shown), max(shown)
+        pad = 0.15 * (hi - lo) if hi > lo else 1e-3
+        ax.set_ylim(lo - pad, hi + pad)
+        for q, sc in enumerate(with_scaling):
+            for r in sc["scaling"]["seeds"]:
+                pj, pe = num(r.get("phi_J")), num(r.get("phi_J_error"))
+                if math.isfinite(pj) and math.isfinite(pe) and (pj - pe < lo - pad or pj + pe > hi + pad):
+                    clipped.append(f"{sc['name']} seed {r['seed']} (± {pe:.1e})")
+        if clipped:
+            ax.text(0.02, 0.02, "error bar beyond the axis: " + ", ".join(clipped), transform=ax.transAxes,
+                    fontsize=6, color="0.35")
+    rec.put(name, "phi_J", "axis", clipped=clipped)
+    ax.set_xticks(range(len(with_scaling)))
+    ax.set_xticklabels(labels, fontsize=7)
+    ax.set_xlim(-0.5, len(with_scaling) - 0.5)
+    ax.set_ylabel(r"$\phi_J$ per seed (black: mean ± s.e.)")
+    ax.ticklabel_format(axis="y", useOffset=False)
+    fig.suptitle("jamming scaling over the ensemble (mean ± s.e. over seeds)", fontsize=10)
+    jr.save(fig, out, name, fmts)
+    return True
+
+
+def scaling_md(sc):
+    """The scene's scaling as markdown lines: per seed, over seeds, the ensemble fit."""
+    s = sc.get("scaling")
+    if not isinstance(s, dict):
+        return []
+    keys = [("pressure", "p vs φ − φ_J"), ("delta_z", "Δz vs φ − φ_J"), ("pressure_vs_overlap", "p vs ⟨ξn⟩"),
+            ("delta_z_vs_overlap", "Δz vs ⟨ξn⟩")]
+
+    def exp(f):
+        if not f.get("fitted"):
+            return "no fit"
+        e, err = num(f.get("exponent")), num(f.get("exponent_error"))
+        return f"{e:.3f}" + (f" ± {err:.3f}" if math.isfinite(err) else "")
+
+    lines = ["Jamming scaling (exponents; docs/study.md):", "",
+             "| | φ_J | " + " | ".join(t for _, t in keys) + " |", "|" + "---|" * (len(keys) + 2)]
+    for r in s["seeds"]:
+        pj, pe = num(r.get("phi_J")), num(r.get("phi_J_error"))
+        pjs = "no fit" if not math.isfinite(pj) else f"{pj:.6f}" + (f" ± {pe:.1e}" if math.isfinite(pe) else "")
+        lines.append(f"| seed {r['seed']} | {pjs} | " + " | ".join(exp(r[k]) for k, _ in keys) + " |")
+    o = s["over_seeds"]
+    cells = [fmt(o["phi_J"], "{:.6f}")] + [fmt(o[k + ".exponent"], "{:.3f}") for k, _ in keys]
+    ns = [str(o["phi_J"]["n"])] + [str(o[k + ".exponent"]["n"]) for k, _ in keys]
+    lines.append("| mean ± s.e. over seeds | " + " | ".join(cells) + " |")
+    lines.append("| seeds counted | " + " | ".join(ns) + " |")
+    e = s["ensemble_fit"]
+    lines.append(f"| ensemble mean ({len(e['points'])} states of all {e['n_seeds']} seeds) | — | — | — | "
+                 + exp(e["pressure_vs_overlap"]) + " | " + exp(e["delta_z_vs_overlap"]) + " |")
+    return lines + [""]
+
+
 def fmt(o, f="{:.3g}"):
     if not o or o["n"] == 0 or not math.isfinite(num(o["mean"])):
         return "—"
@@ -161,7 +305,7 @@ def fmt(o, f="{:.3g}"):
 TABLE = [("z", "z"), ("delta_z", "Δz"), ("fn_sigma", "σn"), ("fit_fn.delta", "δn"), ("fit_fn.w", "wn"),
          ("fit_fn.b", "bn"), ("fit_fn.nu", "νn"), ("ft_sigma", "σt"), ("fit_ft.b", "bt"),
          ("rf_weak", "R_f weak"), ("rf_strong", "R_f strong"), ("pearson_weak", "Pearson weak"),
-         ("pearson_strong", "Pearson strong")]
+         ("pearson_strong", "Pearson strong"), ("clusters.largest_fraction", "largest rigid cluster / N")]
 
 
 def write_md(out, ens, drawn):
@@ -186,6 +330,7 @@ def write_md(out, ens, drawn):
             row = [f"{xi_of(st):.3e}", str(st["n_seeds"])] + [fmt(st["observables"].get(k)) for k, _ in TABLE]
             lines.append("| " + " | ".join(row) + f" | {ex} |")
         lines.append("")
+        lines += scaling_md(sc)
     with open(os.path.join(out, "study.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
 
@@ -230,6 +375,7 @@ def main(argv):
         rec, a.output, fmts, scenes, "study_fig5_correlation",
         [("pearson_weak", r"Pearson($f_n$, $\eta$) weak"), ("pearson_strong", r"Pearson($f_n$, $\eta$) strong")],
         "correlation of normal force and mobilization", (1, 2))
+    drawn["study_scaling"] = scaling_figure(rec, a.output, fmts, scenes)
     drawn["study_pooled_vs_averaged"] = pooled_vs_averaged(rec, a.output, fmts, scenes[0]) if scenes else False
     with open(os.path.join(a.output, "study_figure_data.json"), "w") as f:
         json.dump(jr.clean({"figures": rec.data, "missing": rec.missing}), f)

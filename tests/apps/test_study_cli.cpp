@@ -1,7 +1,9 @@
 // jamkit study end to end on the CI study (data/studies/ci.toml: 2 scenes x 2 seeds, N = 200):
-// every run's files, the ensemble, skipping finished runs, resuming after an interruption
+// every run's files, the ensemble and its jamming scaling, skipping finished runs, resuming after an interruption
 // between runs and within a run, and bad studies refused before any run starts.
 #include <catch2/catch.hpp>
+
+#include <cmath>
 
 #include <nlohmann/json.hpp>
 
@@ -110,13 +112,65 @@ TEST_CASE("jamkit study runs the CI study end to end, then skips finished runs",
   const std::string csv = test::read_text((out / "ensemble.csv").string());
   CHECK(csv.rfind("scene,grid_index,grid_mean_overlap,n_seeds,", 0) == 0);
   CHECK(csv.find("\nhertz,") != std::string::npos);
+  CHECK(csv.find(",clusters.largest_fraction.mean,") != std::string::npos);
+
+  // Jamming scaling over the ensemble: per seed the run's own fit (analyze --all's `scaling`),
+  // its mean over seeds, and the fit of the mean p and delta_z against the mean <xi_n>.
+  const auto finite = [](const json& v) { return v.is_number() && std::isfinite(v.get<double>()); };
+  for (const auto& sc : e["scenes"]) {
+    const std::string name = sc["name"];
+    INFO(name);
+    const json& s = sc["scaling"];
+    REQUIRE(s["seeds"].size() == 2);
+    for (const auto& seed : s["seeds"]) {
+      const json own = read_json(out / name / ("seed-" + std::to_string(seed["seed"].get<int>()) + ".analysis.json"));
+      CHECK(seed["phi_J"] == own["scaling"]["phi_J"]);
+      CHECK(finite(seed["phi_J"]));
+      CHECK(seed["pressure_vs_overlap"]["exponent"] == own["scaling"]["pressure_vs_overlap"]["exponent"]);
+    }
+    for (const char* q : {"phi_J", "pressure.exponent", "delta_z.exponent", "pressure_vs_overlap.exponent",
+                          "delta_z_vs_overlap.exponent"}) {
+      INFO(q);
+      CHECK(s["over_seeds"][q]["n"] == 2);
+      CHECK(finite(s["over_seeds"][q]["mean"]));
+      CHECK(finite(s["over_seeds"][q]["sem"]));
+    }
+    const json& f = s["ensemble_fit"];
+    CHECK(f["points"].size() >= 3);
+    for (const char* q : {"pressure_vs_overlap", "delta_z_vs_overlap"}) {
+      CHECK(f[q]["fitted"] == true);
+      CHECK(finite(f[q]["exponent"]));
+      CHECK(finite(f[q]["exponent_error"]));
+    }
+    // p ~ <xi_n> for linear contacts, <xi_n>^1.5 for Hertz (docs/analysis.md, "Jamming scaling")
+    CHECK(f["pressure_vs_overlap"]["exponent"].get<double>() == Approx(name == "hertz" ? 1.5 : 1.0).margin(0.1));
+    // The largest rigid cluster (analyze --clusters) at every matched state, over its seeds.
+    for (const auto& st : sc["states"]) {
+      const json& lf = st["observables"]["clusters.largest_fraction"];
+      CHECK(lf["n"] == st["n_seeds"]);
+      CHECK(lf["mean"].get<double>() > 0.5);
+      CHECK(lf["mean"].get<double>() <= 1.0);
+      CHECK(st["observables"]["clusters.floppy_modes"]["n"] == st["n_seeds"]);
+      CHECK(st["observables"]["clusters.n_clusters"]["mean"].get<double>() >= 1.0);
+    }
+  }
+  // The per-seed phi_J is the one `jamkit analyze --all` gives on the run file by itself.
+  const fs::path own = dir.path() / "own.json";
+  r = test::run_jamkit("-q analyze " + (out / "linear" / "seed-2.h5").string() + " --all --no-hist --json " + own.string());
+  REQUIRE(r.exit_code == 0);
+  CHECK(e["scenes"][0]["scaling"]["seeds"][1]["phi_J"] == read_json(own)["scaling"]["phi_J"]);
+  const std::string scsv = test::read_text((out / "ensemble_scaling.csv").string());
+  CHECK(scsv.rfind("scene,row,seed,n,phi_J,phi_J_error,", 0) == 0);
+  CHECK(scsv.find("\nhertz,ensemble_fit,") != std::string::npos);
+  r = ci.result;
 
   SECTION("jamkit report of the study folder: the comparison figures and study.md") {
     r = test::run_jamkit("report " + out.string() + " -o " + (out / "report").string() + " --formats png");
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
     for (const char* f : {"study_fig2_fit_parameters.png", "study_fig1b_moments.png", "study_fig3_tangential.png",
-                          "study_fig4_mobilization.png", "study_fig5_correlation.png", "study_pooled_vs_averaged.png"})
+                          "study_fig4_mobilization.png", "study_fig5_correlation.png", "study_pooled_vs_averaged.png",
+                          "study_scaling.png"})
       CHECK(fs::exists(out / "report" / f));
     const std::string md = test::read_text((out / "report" / "study.md").string());
     CHECK(md.find("| hertz | 2 |") != std::string::npos);
@@ -127,6 +181,12 @@ TEST_CASE("jamkit study runs the CI study end to end, then skips finished runs",
     const json& pooled = fd["figures"]["study_pooled_vs_averaged"]["density"];
     REQUIRE(!pooled.empty());
     for (const auto& [grid, d] : pooled.items()) CHECK(d["n_seeds"].get<int>() >= 2);
+    // the ensemble scaling: the points fitted and phi_J of both seeds of every scene
+    const json& sf = fd["figures"]["study_scaling"];
+    CHECK(sf["pressure"]["hertz"]["xi"].size() == e["scenes"][1]["scaling"]["ensemble_fit"]["points"].size());
+    CHECK(sf["pressure"]["hertz"]["exponent"] == e["scenes"][1]["scaling"]["ensemble_fit"]["pressure_vs_overlap"]["exponent"]);
+    CHECK(sf["phi_J"]["linear"]["phi_J"].size() == 2);
+    CHECK(md.find("| mean ± s.e. over seeds |") != std::string::npos);
     // a folder that is not a study's output
     r = test::run_jamkit("report " + dir.path().string() + " -o " + (out / "r2").string());
     CHECK(r.exit_code == 2);

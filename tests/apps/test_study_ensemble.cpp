@@ -1,10 +1,11 @@
 // Ensembles over seeds (apps/study_ensemble.hpp, docs/study.md) against hand computations on
 // made-up analyses: matching on the grid with missing and shifted points, mean/sem/n, failed fits
-// excluded, and P(f~n) averaged against pooled.
+// excluded, P(f~n) averaged against pooled, and the jamming scaling over seeds.
 #include <catch2/catch.hpp>
 
 #include <cmath>
 
+#include "analysis_output.hpp"
 #include "helpers.hpp"
 #include "study_ensemble.hpp"
 
@@ -104,6 +105,167 @@ TEST_CASE("a failed or at-bound fit is left out of the ensemble and counted", "[
   CHECK(d["n"].get<int>() == 1);
   CHECK(e[0]["excluded_fits"]["fit_fn"].get<int>() == 2);
   CHECK(e[0]["observables"]["z"]["n"].get<int>() == 3);  // the rest of the states still count
+}
+
+namespace {
+
+// A made-up run with exact power laws: at grid point k, <xi_n> = grid.at(k) = c (phi - phi_J),
+// p = a (phi - phi_J)^alpha, delta_z = b (phi - phi_J)^beta.
+struct MadeUpRun {
+  std::uint64_t seed;
+  double phi_j, a, alpha, b, beta;
+  std::int64_t first_k, last_k;
+};
+constexpr double kC = 0.05;  // <xi_n> / (phi - phi_J)
+
+std::vector<ordered_json> made_up_states(const MadeUpRun& r, const apps::EnsembleGrid& g) {
+  std::vector<ordered_json> out;
+  for (std::int64_t k = r.first_k; k <= r.last_k; ++k) {
+    const double xi = g.at(k), dphi = xi / kC;
+    ordered_json s;
+    s["state"] = k - r.first_k;
+    s["state_mean_overlap"] = xi;
+    s["mean_overlap"] = xi;
+    s["packing_fraction"] = r.phi_j + dphi;
+    s["pressure"] = r.a * std::pow(dphi, r.alpha);
+    s["delta_z"] = r.b * std::pow(dphi, r.beta);
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+// Mean and standard error (n - 1 in the variance), written out for the hand values below.
+std::pair<double, double> hand_mean_sem(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m += x;
+  m /= static_cast<double>(v.size());
+  double ss = 0.0;
+  for (double x : v) ss += (x - m) * (x - m);
+  return {m, std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()))};
+}
+
+}  // namespace
+
+TEST_CASE("jamming scaling over seeds: per-seed phi_J and exponents, their mean and sem, the ensemble fit",
+          "[unit][known-answer]") {
+  const apps::EnsembleGrid grid{1e-5, 4};
+  // Seeds 1-3: 9 states each (grid points 0..8) with their own phi_J and exponents; seed 4 only 3
+  // states (6..8): too few for phi_J (its pressure and delta_z fits are `fitted: false`), enough
+  // for the fits against <xi_n>.
+  const std::vector<MadeUpRun> runs = {{1, 0.8400, 0.30, 1.00, 1.2, 0.50, 0, 8},
+                                       {2, 0.8420, 0.45, 1.10, 0.9, 0.60, 0, 8},
+                                       {3, 0.8370, 0.38, 1.20, 1.5, 0.40, 0, 8},
+                                       {4, 0.8410, 0.33, 1.05, 1.1, 0.55, 6, 8}};
+  std::vector<apps::SeedStates> seeds;
+  std::vector<ordered_json> scaling;
+  for (const auto& r : runs) {
+    seeds.push_back({r.seed, made_up_states(r, grid)});
+    scaling.push_back(apps::scaling_json(seeds.back().states));  // the run's own fit, as analyze --all
+  }
+  const ordered_json states = apps::ensemble_states(seeds, grid);
+  const ordered_json e = apps::ensemble_scaling(seeds, scaling, states);
+
+  // Per seed: the run's own fit, which recovers the made-up phi_J and exponents.
+  REQUIRE(e["seeds"].size() == 4);
+  for (std::size_t q = 0; q < 3; ++q) {
+    const ordered_json& s = e["seeds"][q];
+    CHECK(s["seed"] == runs[q].seed);
+    CHECK(s["n_states"] == 9);
+    CHECK(s["phi_J"].get<double>() == Approx(runs[q].phi_j).epsilon(1e-9));
+    CHECK(s["phi_J"] == scaling[q]["phi_J"]);
+    CHECK(s["pressure"]["fitted"] == true);
+    CHECK(s["pressure"]["exponent"].get<double>() == Approx(runs[q].alpha).epsilon(1e-5));
+    CHECK(s["delta_z"]["exponent"].get<double>() == Approx(runs[q].beta).epsilon(1e-5));
+    CHECK(s["pressure_vs_overlap"]["exponent"].get<double>() == Approx(runs[q].alpha).epsilon(1e-9));
+    CHECK(s["delta_z_vs_overlap"]["exponent"].get<double>() == Approx(runs[q].beta).epsilon(1e-9));
+  }
+  const ordered_json& s4 = e["seeds"][3];
+  CHECK(s4["pressure"]["fitted"] == false);
+  CHECK(s4["phi_J"].is_null());
+  CHECK(s4["pressure"]["skipped_because"].get<std::string>().find("4 or more states") != std::string::npos);
+  CHECK(s4["delta_z"]["fitted"] == false);
+  CHECK(s4["pressure_vs_overlap"]["fitted"] == true);
+
+  // Over seeds, by hand: phi_J and the exponents against phi - phi_J of seeds 1-3 (seed 4
+  // excluded and named), the exponents against <xi_n> of all four.
+  const ordered_json& o = e["over_seeds"];
+  const auto check = [&](const char* key, const std::vector<double>& v, double eps, const ordered_json& excluded) {
+    INFO(key);
+    const auto [m, sem] = hand_mean_sem(v);
+    CHECK(o[key]["mean"].get<double>() == Approx(m).epsilon(eps));
+    CHECK(o[key]["sem"].get<double>() == Approx(sem).epsilon(1e3 * eps));
+    CHECK(o[key]["n"].get<std::size_t>() == v.size());
+    CHECK(o[key]["excluded_seeds"] == excluded);
+  };
+  const ordered_json four = ordered_json::array({4}), none = ordered_json::array();
+  check("phi_J", {0.8400, 0.8420, 0.8370}, 1e-9, four);
+  // phi_J: mean 0.839667, sd 0.002517, sem 0.001453
+  CHECK(o["phi_J"]["sem"].get<double>() == Approx(0.0025166 / std::sqrt(3.0)).epsilon(1e-4));
+  check("pressure.exponent", {1.00, 1.10, 1.20}, 1e-5, four);
+  CHECK(o["pressure.exponent"]["sem"].get<double>() == Approx(0.1 / std::sqrt(3.0)).epsilon(1e-3));
+  check("delta_z.exponent", {0.50, 0.60, 0.40}, 1e-5, four);
+  check("pressure_vs_overlap.exponent", {1.00, 1.10, 1.20, 1.05}, 1e-9, none);
+  check("delta_z_vs_overlap.exponent", {0.50, 0.60, 0.40, 0.55}, 1e-9, none);
+
+  // The ensemble fit: only grid points 6, 7, 8 hold every seed. There mean p and mean delta_z
+  // against <xi_n>, a straight line in logs computed here by hand.
+  const ordered_json& f = e["ensemble_fit"];
+  CHECK(f["n_seeds"] == 4);
+  REQUIRE(f["points"].size() == 3);
+  std::vector<double> lx, lp, ld;
+  for (std::int64_t k = 6; k <= 8; ++k) {
+    const double xi = grid.at(k), dphi = xi / kC;
+    double p = 0.0, d = 0.0;
+    for (const auto& r : runs) p += r.a * std::pow(dphi, r.alpha) / 4.0, d += r.b * std::pow(dphi, r.beta) / 4.0;
+    const ordered_json& pt = f["points"][static_cast<std::size_t>(k - 6)];
+    CHECK(pt["grid_index"] == k);
+    CHECK(pt["pressure"]["mean"].get<double>() == Approx(p).epsilon(1e-12));
+    CHECK(pt["pressure"]["n"] == 4);
+    CHECK(pt["mean_overlap"]["mean"].get<double>() == Approx(xi).epsilon(1e-12));
+    lx.push_back(std::log(xi)), lp.push_back(std::log(p)), ld.push_back(std::log(d));
+  }
+  const auto slope = [&](const std::vector<double>& y) {
+    const double mx = (lx[0] + lx[1] + lx[2]) / 3.0, my = (y[0] + y[1] + y[2]) / 3.0;
+    double sxy = 0.0, sxx = 0.0;
+    for (std::size_t q = 0; q < 3; ++q) sxy += (lx[q] - mx) * (y[q] - my), sxx += (lx[q] - mx) * (lx[q] - mx);
+    return sxy / sxx;
+  };
+  CHECK(f["pressure_vs_overlap"]["fitted"] == true);
+  CHECK(f["pressure_vs_overlap"]["n"] == 3);
+  CHECK(f["pressure_vs_overlap"]["exponent"].get<double>() == Approx(slope(lp)).epsilon(1e-10));
+  CHECK(f["delta_z_vs_overlap"]["exponent"].get<double>() == Approx(slope(ld)).epsilon(1e-10));
+  // A mean of power laws is not one: the mean p bends between the seeds' exponents 1.0 and 1.2
+  // (its residual is small, not zero).
+  CHECK(f["pressure_vs_overlap"]["exponent"].get<double>() > 1.0);
+  CHECK(f["pressure_vs_overlap"]["exponent"].get<double>() < 1.2);
+  CHECK(f["pressure_vs_overlap"]["exponent_error"].get<double>() > 0.0);
+
+  // The CSV: a row per seed, mean, sem, n, and the ensemble fit.
+  const std::string csv = apps::ensemble_scaling_csv("lin", e, true);
+  INFO(csv);
+  CHECK(csv.rfind("scene,row,seed,n,phi_J,phi_J_error,pressure.exponent,pressure.exponent_error,", 0) == 0);
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == 1 + 4 + 3 + 1);
+  CHECK(csv.find("\nlin,seed,4,3,NaN,NaN,NaN,NaN,NaN,NaN,1.0") != std::string::npos);
+  CHECK(csv.find("\nlin,n,NaN,NaN,3,NaN,3,NaN,3,NaN,4,NaN,4,NaN\n") != std::string::npos);
+  CHECK(csv.find("\nlin,ensemble_fit,NaN,3,") != std::string::npos);
+}
+
+TEST_CASE("jamming scaling over seeds: a run without a scaling object is excluded and named", "[unit]") {
+  const apps::EnsembleGrid grid{1e-5, 4};
+  std::vector<apps::SeedStates> seeds = {{7, made_up_states({7, 0.84, 0.3, 1.0, 1.0, 0.5, 0, 5}, grid)},
+                                         {8, made_up_states({8, 0.85, 0.3, 1.0, 1.0, 0.5, 0, 5}, grid)}};
+  const std::vector<ordered_json> scaling = {apps::scaling_json(seeds[0].states), ordered_json()};
+  const ordered_json e = apps::ensemble_scaling(seeds, scaling, apps::ensemble_states(seeds, grid));
+  CHECK(e["seeds"][1]["pressure"]["fitted"] == false);
+  CHECK(e["seeds"][1]["pressure_vs_overlap"]["skipped_because"].get<std::string>().find("no scaling") !=
+        std::string::npos);
+  CHECK(e["over_seeds"]["phi_J"]["n"] == 1);
+  CHECK(e["over_seeds"]["phi_J"]["mean"].get<double>() == Approx(0.84).epsilon(1e-9));
+  CHECK(e["over_seeds"]["phi_J"]["sem"].is_null());  // one seed: no standard error
+  CHECK(e["over_seeds"]["pressure_vs_overlap.exponent"]["excluded_seeds"] == ordered_json::array({8}));
+  // The ensemble fit does not need the runs' fits: both seeds' states, 6 points.
+  CHECK(e["ensemble_fit"]["points"].size() == 6);
+  CHECK(e["ensemble_fit"]["pressure_vs_overlap"]["exponent"].get<double>() == Approx(1.0).epsilon(1e-9));
 }
 
 TEST_CASE("mean_sem: hand values, non-finite values ignored", "[unit]") {
