@@ -5,6 +5,8 @@
 // of the full Gauss-Newton covariance s^2 (J^T J)^-1 at the optimum, s^2 = RSS / (n - 3).
 #include "jamkit/network/scaling.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -151,6 +153,14 @@ JammingScaling fit_jamming_scaling(const ScalingInput& in) {
     s.phi_j_error = std::sqrt(s2 * i22);
   } else {
     s.pressure.exponent_error = s.pressure.log_prefactor_error = core::kNaN;
+  }
+  // A minimum inside the scan that the data barely pin down: an error of phi_J beyond the
+  // states' own phi range leaves phi_J, and with it both exponents against phi - phi_J, without
+  // meaning (docs/analysis.md, "Jamming scaling").
+  if (s.pressure.fitted && std::isfinite(s.phi_j_error) && s.phi_j_error > span) {
+    s.pressure.fitted = false;
+    s.pressure.skipped_because = fmt::format(
+        "phi_J is not determined by the data (its error {:.3g} exceeds the states' phi range {:.3g})", s.phi_j_error, span);
   }
   std::vector<double> dphi_all(in.phi.size());
   for (std::size_t k = 0; k < in.phi.size(); ++k) dphi_all[k] = in.phi[k] - s.phi_j;

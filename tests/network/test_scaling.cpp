@@ -78,3 +78,27 @@ TEST_CASE("jamming scaling: too few states or no minimum leave the fits empty", 
   s = network::fit_jamming_scaling(in);
   CHECK_FALSE(s.pressure.fitted);
 }
+
+TEST_CASE("jamming scaling: states that do not pin phi_J down are not fitted (error beyond the phi range)", "[unit]") {
+  // A study's Hertz seed reported phi_J +- 0.18 and a pressure exponent 71 +- 744 as "fitted".
+  // Here: 8 states 1e-3 ... 3.4e-3 above phi_J with the Hertz law p ~ dphi^1.5 and 20% scatter:
+  // the residual has an interior minimum (phi_J 0.8384), but its error, 3.3e-3, exceeds the
+  // phi range the states cover, 2.4e-3 (before: "fitted", exponent 3.3 +- 3.0).
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> g(0.0, 1.0);
+  network::ScalingInput in;
+  for (int k = 0; k < 8; ++k) {
+    const double dphi = 1e-3 * std::pow(2.0, k / 4.0);
+    in.phi.push_back(0.84 + dphi);
+    in.pressure.push_back(0.3 * std::pow(dphi, 1.5) * std::exp(0.2 * g(rng)));
+    in.delta_z.push_back(3.2 * std::sqrt(dphi));
+    in.mean_overlap.push_back(0.5 * dphi);
+  }
+  const auto s = network::fit_jamming_scaling(in);
+  INFO("phi_J " << s.phi_j << " +- " << s.phi_j_error << ": " << s.pressure.skipped_because);
+  CHECK_FALSE(s.pressure.fitted);
+  CHECK(s.pressure.skipped_because.find("not determined") != std::string::npos);
+  CHECK_FALSE(s.delta_z.fitted);
+  // The fits against <xi_n> do not need phi_J.
+  CHECK(s.pressure_vs_overlap.fitted);
+}
