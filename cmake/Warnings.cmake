@@ -16,7 +16,11 @@ if(JAMKIT_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(JAMKIT_SANITIZE)
-  target_compile_options(jamkit_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-    -fno-sanitize-recover=undefined)
+  # -O1 -g1 (after the build type's -O2 -g, so these win): the instrumented build compiles in
+  # about half the time (Eigen's SVD in solvers/src/qr_dense.cpp: 362 -> 173 CPU s), and line
+  # tables are all a sanitizer's report needs (docs/fuzzing.md, Sanitizers in CI).
+  # (GCC 12 at -O1 warns maybe-uninitialized inside libstdc++'s <regex>: a known false positive.)
+  target_compile_options(jamkit_warnings INTERFACE -O1 -g1 -Wno-maybe-uninitialized -fsanitize=address,undefined
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(jamkit_warnings INTERFACE -fsanitize=address,undefined)
 endif()

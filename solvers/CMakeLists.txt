@@ -21,3 +21,8 @@ target_include_directories(jamkit_solvers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(jamkit_solvers
   PUBLIC jamkit::core
   PRIVATE GSL::gsl OpenMP::OpenMP_CXX jamkit_suitesparse LAPACK::LAPACK BLAS::BLAS PkgConfig::IPOPT Eigen3::Eigen ${CMAKE_DL_LIBS} jamkit_warnings)
+if(JAMKIT_SANITIZE)
+  # The dense SVD/QR instantiations take 173 CPU s to compile instrumented at -O1, 96 at -O0;
+  # the dense path only serves small matrices (docs/fuzzing.md, Sanitizers in CI).
+  set_source_files_properties(src/qr_dense.cpp PROPERTIES COMPILE_OPTIONS -O0)
+endif()

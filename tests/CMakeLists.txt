@@ -4,6 +4,9 @@ include(Catch)
 
 add_library(jamkit_test_main OBJECT test_main.cpp)
 target_link_libraries(jamkit_test_main PUBLIC Catch2::Catch2)
+# Catch2's runner (its whole implementation, one unit) at -O1 without debug info: 35 CPU s to
+# compile instead of 72 at -O2 -g (48 at -O3), and no test's time depends on it.
+set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "-O1;-g0")
 
 set(JAMKIT_TEST_DEFS
   JAMKIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
