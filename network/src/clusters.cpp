@@ -14,7 +14,8 @@
 //   - 2 or fewer: a and b lie in a (k,2)-tight set, rigid and unbalanced; redundant.
 // Every such R is rigid afterwards and stays so when bonds are added; it joins the known rigid
 // "blocks" (union-find with potentials, new_block), so later bonds inside a block are decided
-// without a search. (With a skipped block the tight set is unbalanced: see find_dead.)
+// without a search. The (k,2)-tight sets are kept exactly, as vertex-disjoint components whose
+// edges are re-wired into stars (condense), so that searches cross them in O(1).
 #include "jamkit/network/clusters.hpp"
 
 #include <algorithm>
@@ -43,17 +44,50 @@ PebbleGame::PebbleGame(std::int64_t n_vertices, int pebbles_per_vertex, int bala
   bcomplete_.assign(n, 0);
   bsize_.assign(n, 0);
   pot_.assign(n, Gain{0, 0});
+  bhead_.assign(n, -1);
+  uroot_.assign(n, -1);
+  unext_.assign(n, -1);
+  ulast_.assign(n, -1);
+  usize_.assign(n, 0);
+  uhub_.assign(n, -1);
+  wst_.assign(n, 0);
 }
 
 std::int64_t PebbleGame::free_pebbles() const { return k_ * n_ - independent_; }
 
-void PebbleGame::insert_edge(std::int32_t tail, std::int32_t head, Gain g) {
+void PebbleGame::insert_edge(std::int32_t tail, std::int32_t head, Gain g, std::int32_t bond) {
   assert(peb_[static_cast<std::size_t>(tail)] > 0);
-  const auto e = static_cast<std::int32_t>(tail_.size());
-  tail_.push_back(tail), head_.push_back(head), gain_.push_back(g);
+  std::int32_t e;
+  if (!free_edges_.empty()) {
+    e = free_edges_.back();
+    free_edges_.pop_back();
+    const auto ue = static_cast<std::size_t>(e);
+    tail_[ue] = tail, head_[ue] = head, gain_[ue] = g, edge_bond_[ue] = bond;
+  } else {
+    e = static_cast<std::int32_t>(tail_.size());
+    tail_.push_back(tail), head_.push_back(head), gain_.push_back(g), edge_bond_.push_back(bond);
+  }
+  if (bond >= 0) bond_edge_[static_cast<std::size_t>(bond)] = e;
   const auto t = static_cast<std::size_t>(tail);
   out_[t * static_cast<std::size_t>(k_) + static_cast<std::size_t>(k_ - peb_[t])] = e;
   --peb_[t];
+}
+
+void PebbleGame::remove_edge(std::int32_t e) {
+  const auto ue = static_cast<std::size_t>(e);
+  const auto a = static_cast<std::size_t>(tail_[ue]);
+  const auto k = static_cast<std::size_t>(k_);
+  const std::size_t deg = k - peb_[a];
+  for (std::size_t s = 0; s < deg; ++s)
+    if (out_[a * k + s] == e) {
+      out_[a * k + s] = out_[a * k + deg - 1];
+      out_[a * k + deg - 1] = -1;
+      break;
+    }
+  ++peb_[a];
+  if (edge_bond_[ue] >= 0) bond_edge_[static_cast<std::size_t>(edge_bond_[ue])] = -1;
+  edge_bond_[ue] = -1;
+  free_edges_.push_back(e);
 }
 
 void PebbleGame::reverse(std::int32_t e) {
@@ -90,14 +124,6 @@ bool PebbleGame::search(std::int32_t from) {
       const std::int32_t e = out_[x * k + s];
       const auto y = static_cast<std::size_t>(head_[static_cast<std::size_t>(e)]);
       if (vis_[y] == stamp_) continue;
-      if (n_dead_ > 0 && bpar_[y] >= 0) {
-        const std::int32_t r = find(static_cast<std::int32_t>(y));
-        if (r == dead_[0] || r == dead_[1]) {
-          vis_[y] = stamp_;
-          skipped_[r == dead_[0] ? 0 : 1] = 1;
-          continue;
-        }
-      }
       ++steps_;
       vis_[y] = stamp_;
       parent_[y] = e;
@@ -119,34 +145,12 @@ bool PebbleGame::search(std::int32_t from) {
   return false;
 }
 
-// A (k,2)-tight block whose pebbles are all on u and v (2 of them on its vertices among u, v)
-// holds no other free pebble and has no edge leaving it (docs/rigidity.md): searches skip it
-// ("dead"), and a failed gather's tight set is the reach plus the skipped blocks.
-void PebbleGame::find_dead(std::int32_t u, std::int32_t v) {
-  n_dead_ = 0;
-  dead_[0] = dead_[1] = -1;
-  skipped_[0] = skipped_[1] = 0;
-  const std::int32_t ru = bpar_[static_cast<std::size_t>(u)] >= 0 ? find(u) : -1;
-  const std::int32_t rv = bpar_[static_cast<std::size_t>(v)] >= 0 ? find(v) : -1;
-  const int pu = peb_[static_cast<std::size_t>(u)], pv = peb_[static_cast<std::size_t>(v)];
-  const auto dead = [&](std::int32_t r, int pinned) {
-    if (r >= 0 && !bbal_[static_cast<std::size_t>(r)] && pinned >= 2) dead_[n_dead_++] = r;
-  };
-  if (ru >= 0 && ru == rv) {
-    dead(ru, pu + pv);
-  } else {
-    dead(ru, pu);
-    dead(rv, pv);
-  }
-}
-
 bool PebbleGame::gather(std::int32_t u, std::int32_t v, int target) {
   const auto uu = static_cast<std::size_t>(u), uv = static_cast<std::size_t>(v);
   while (peb_[uu] + peb_[uv] < target) {
     ++stamp_;
     vis_[uu] = vis_[uv] = stamp_;
     visited_.clear();
-    find_dead(u, v);
     if (peb_[uu] < k_ && search(u)) continue;
     if (peb_[uv] < k_ && search(v)) continue;
     return false;  // vis_ == stamp_ marks the reach set of u and v
@@ -276,7 +280,7 @@ void PebbleGame::new_block(const std::vector<std::int32_t>& set, bool is_balance
   Gain c0{0, 0};
   for (std::int32_t r : roots) {
     const auto ur = static_cast<std::size_t>(r);
-    bool merge = rcount_[ur] >= thr || r == force_[0] || r == force_[1];
+    bool merge = rcount_[ur] >= thr;
     if (merge && is_balanced && bbal_[ur]) merge = bcomplete_[ur] && rok_[ur];
     if (!merge) {
       rok_[ur] = 2;  // kept apart
@@ -322,9 +326,17 @@ void PebbleGame::new_block(const std::vector<std::int32_t>& set, bool is_balance
 bool PebbleGame::add_bond(std::int32_t a, std::int32_t b, std::int32_t gx, std::int32_t gy) {
   if (a < 0 || b < 0 || a >= n_ || b >= n_) throw std::out_of_range("PebbleGame::add_bond: vertex out of range");
   const Gain g{gx, gy};
-  bond_a_.push_back(a), bond_b_.push_back(b), bond_gain_.push_back(g);
+  const auto bond = static_cast<std::int32_t>(bond_a_.size());
+  bond_a_.push_back(a), bond_b_.push_back(b), bond_gain_.push_back(g), bond_edge_.push_back(-1);
   if (a == b) return false;  // a bond to the vertex's own image constrains nothing on the torus
   const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
+  bnext_.push_back(bhead_[ua]), bhead_[ua] = 2 * bond;
+  bnext_.push_back(bhead_[ub]), bhead_[ub] = 2 * bond + 1;
+  // Both ends in one (k,2)-tight component: every bond among its vertices is redundant.
+  if (uroot_[ua] >= 0 && uroot_[ua] == uroot_[ub]) {
+    ++component_rejections_;
+    return false;
+  }
   // Inside a known rigid set: redundant when that set is (k,2)-tight, or balanced and the bond
   // agrees with its potentials (an inconsistent bond may still be independent: searched).
   if (bpar_[ua] >= 0 && bpar_[ub] >= 0) {
@@ -336,30 +348,19 @@ bool PebbleGame::add_bond(std::int32_t a, std::int32_t b, std::int32_t gx, std::
     }
   }
   const auto accept = [&] {
-    if (peb_[ua] > 0) insert_edge(a, b, g);
-    else insert_edge(b, a, Gain{-g[0], -g[1]});
+    if (peb_[ua] > 0) insert_edge(a, b, g, bond);
+    else insert_edge(b, a, Gain{-g[0], -g[1]}, bond);
     ++independent_;
     return true;
   };
-  const bool ok = gather(a, b, l_ + 1);
-  n_dead_ = 0;
-  if (ok) return accept();
+  if (gather(a, b, l_ + 1)) return accept();
   const int have = peb_[ua] + peb_[ub];
   std::vector<std::int32_t> reach{a, b};
   reach.insert(reach.end(), visited_.begin(), visited_.end());
-  // Skipped (k,2)-tight blocks belong to the tight set: it is unbalanced.
-  force_[0] = skipped_[0] ? dead_[0] : -1, force_[1] = skipped_[1] ? dead_[1] : -1;
-  const bool skipped = force_[0] >= 0 || force_[1] >= 0;
   if (have < l_ || l_ == 2) {  // a (k,2)-tight set holds a and b: rigid
     new_block(reach, false);
-    force_[0] = force_[1] = -1;
+    condense(reach);
     return false;
-  }
-  if (skipped) {  // reach + bond: k|V| - 2 bonds, unbalanced, rigid
-    accept();
-    new_block(reach, false);
-    force_[0] = force_[1] = -1;
-    return true;
   }
   // reach is the smallest (k,3)-tight set holding a and b.
   if (balanced(reach, a)) {
@@ -371,7 +372,102 @@ bool PebbleGame::add_bond(std::int32_t a, std::int32_t b, std::int32_t gx, std::
   }
   accept();
   new_block(reach, false);  // reach + bond: k|V| - 2 bonds, unbalanced, rigid
+  condense(reach);
   return true;
+}
+
+// Component maintenance with condensation (docs/rigidity.md). `set` is (k,2)-tight: closed
+// under the pebble graph, k|set| - 2 independent edges among its vertices. Every component it
+// meets is (k,2)-tight too, and two (k,2)-tight sets sharing a vertex have a (k,2)-tight union
+// (k|A| - 2 + k|B| - 2 - (k|A n B| - 2) edges at least), so the components are vertex-disjoint
+// and the union W is one. W is rigid and unbalanced: every bond among its vertices, whatever
+// its shift, lies in the span of its edges. So any other independent set of k|W| - 2 edges among
+// W's vertices spans the same, and replacing W's edges by it changes no later decision of the
+// game. The new one: the largest component C0 met keeps its edges; every other vertex x of W
+// (the "movers") loses its edges inside W and gets k edges to C0's hub h (k = 2: shifts 0 and
+// (1, 0), an unbalanced pair; k = 3: three of shift 0), a vertex added with k edges, which keeps
+// the set independent and (k,2)-tight (a new component: h alone, the first mover gets one edge
+// more for k = 3, of shift (1, 0): 3|W| - 2). Every member then has its k edges to h or from
+// it, so a search entering W meets h, its at most k out-edges and their heads: O(1) vertices of
+// W, however large. Each mover costs its bonds; union by size moves a vertex O(log N) times.
+void PebbleGame::condense(const std::vector<std::int32_t>& set) {
+  const auto k = static_cast<std::size_t>(k_);
+  std::vector<std::int32_t> roots;
+  for (std::int32_t x : set)
+    if (uroot_[static_cast<std::size_t>(x)] >= 0) roots.push_back(uroot_[static_cast<std::size_t>(x)]);
+  std::sort(roots.begin(), roots.end());
+  roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
+  std::int32_t r0 = -1;
+  for (std::int32_t r : roots)
+    if (r0 < 0 || usize_[static_cast<std::size_t>(r)] > usize_[static_cast<std::size_t>(r0)]) r0 = r;
+  ++wstamp_;
+  movers_.clear();
+  for (std::int32_t r : roots)  // (C0's own vertices are not visited: uroot_ == r0 marks them)
+    if (r != r0)
+      for (std::int32_t x = r; x >= 0; x = unext_[static_cast<std::size_t>(x)]) {
+        wst_[static_cast<std::size_t>(x)] = wstamp_;
+        movers_.push_back(x);
+      }
+  for (std::int32_t x : set)
+    if (uroot_[static_cast<std::size_t>(x)] < 0) {
+      wst_[static_cast<std::size_t>(x)] = wstamp_;
+      movers_.push_back(x);
+    }
+  const bool fresh = r0 < 0;
+  const std::int32_t hub = fresh ? movers_[0] : uhub_[static_cast<std::size_t>(r0)];
+  const auto inside = [&](std::int32_t y) {
+    return wst_[static_cast<std::size_t>(y)] == wstamp_ || (r0 >= 0 && uroot_[static_cast<std::size_t>(y)] == r0);
+  };
+  // The movers' edges inside W: their out-edges, and edges into them from C0 (a real bond: C0's
+  // virtual edges stay among C0's vertices).
+  for (std::int32_t x : movers_) {
+    const auto ux = static_cast<std::size_t>(x);
+    for (std::size_t s = k - peb_[ux]; s-- > 0;) {
+      const std::int32_t e = out_[ux * k + s];
+      if (inside(head_[static_cast<std::size_t>(e)])) remove_edge(e);
+    }
+  }
+  for (std::int32_t x : movers_)
+    for (std::int32_t slot = bhead_[static_cast<std::size_t>(x)]; slot >= 0; slot = bnext_[static_cast<std::size_t>(slot)]) {
+      const std::int32_t e = bond_edge_[static_cast<std::size_t>(slot >> 1)];
+      if (e >= 0 && head_[static_cast<std::size_t>(e)] == x && inside(tail_[static_cast<std::size_t>(e)])) remove_edge(e);
+    }
+  if (fresh) {
+    r0 = hub;
+    const auto uh = static_cast<std::size_t>(hub);
+    uroot_[uh] = hub, unext_[uh] = -1, ulast_[uh] = hub, usize_[uh] = 1, uhub_[uh] = hub;
+  }
+  const auto u0 = static_cast<std::size_t>(r0);
+  // An edge x - h: covered by x's pebble or h's, fetched by a search if neither has one (one is
+  // reachable: the edges so far are part of an independent set).
+  const auto link = [&](std::int32_t x, Gain g) {
+    const auto ux = static_cast<std::size_t>(x), uh = static_cast<std::size_t>(hub);
+    if (peb_[ux] == 0 && peb_[uh] == 0) {
+      ++stamp_;
+      vis_[ux] = vis_[uh] = stamp_;
+      visited_.clear();
+      if (!search(x) && !search(hub)) throw std::logic_error("PebbleGame::condense: no pebble for a component's edge");
+    }
+    if (peb_[ux] > 0) insert_edge(x, hub, g);
+    else insert_edge(hub, x, Gain{-g[0], -g[1]});
+  };
+  bool first = fresh;
+  for (std::int32_t x : movers_) {
+    if (x == hub) continue;
+    const auto ux = static_cast<std::size_t>(x);
+    uroot_[ux] = r0, unext_[ux] = -1;
+    unext_[static_cast<std::size_t>(ulast_[u0])] = x, ulast_[u0] = x;
+    ++usize_[u0];
+    ++condensed_moves_;
+    if (k_ == 2) {
+      link(x, Gain{0, 0});
+      link(x, Gain{1, 0});
+    } else {
+      for (int j = 0; j < 3; ++j) link(x, Gain{0, 0});
+      if (first) link(x, Gain{1, 0});
+    }
+    first = false;
+  }
 }
 
 int PebbleGame::probe(std::int32_t y, bool periodic_rule) {
@@ -438,6 +534,7 @@ void PebbleGame::flood(std::size_t e0, bool need_balance, const std::vector<std:
   };
   const auto touch = [&](std::int32_t x) {
     if (need_balance && ucl_[static_cast<std::size_t>(x)] >= 0) utouch_[static_cast<std::size_t>(ucl_[static_cast<std::size_t>(x)])] = cstamp_;
+    if (need_balance && uroot_[static_cast<std::size_t>(x)] >= 0) ucm_[static_cast<std::size_t>(uroot_[static_cast<std::size_t>(x)])] = cstamp_;
   };
   const auto mark = [&](std::int32_t x) {
     cstat_[static_cast<std::size_t>(x)] = cstamp_, crigid_[static_cast<std::size_t>(x)] = 1;
@@ -467,6 +564,28 @@ void PebbleGame::flood(std::size_t e0, bool need_balance, const std::vector<std:
         if (found == 2) ++unbalanced_tight_;
         cstat_[uy] = cstamp_, crigid_[uy] = 0;  // floppy with respect to (u, v), or periodic rule
         continue;
+      }
+      // With 3 pinned, a tight set holding two vertices of a (k,2)-tight component (with the
+      // cluster's) is unbalanced: their edges among them are (docs/rigidity.md). The game's
+      // component edges are virtual, not bonds, so this is checked here, not by the potentials.
+      if (need_balance) {
+        ++ucs_stamp_;
+        bool two = false;
+        const auto meet = [&](std::int32_t z) {
+          const std::int32_t c = uroot_[static_cast<std::size_t>(z)];
+          if (c < 0) return;
+          const auto uc = static_cast<std::size_t>(c);
+          if (ucm_[uc] == cstamp_ || ucs_[uc] == ucs_stamp_) two = true;
+          ucs_[uc] = ucs_stamp_;
+        };
+        meet(y);
+        for (std::int32_t w : visited_)
+          if (!in_members(w)) meet(w);
+        if (two) {
+          ++unbalanced_tight_;
+          cstat_[uy] = cstamp_, crigid_[uy] = 0;
+          continue;
+        }
       }
       if (!need_balance) {
         mark(y);
@@ -566,6 +685,9 @@ std::vector<std::int64_t> PebbleGame::clusters() {
   cpot_.assign(n, Gain{0, 0});
   vw_.assign(n, 0);
   vw_stamp_ = 0;
+  ucm_.assign(n, 0);
+  ucs_.assign(n, 0);
+  ucs_stamp_ = 0;
   ucl_.assign(n, -1);
   first_of_.assign(n, -1);
   id_of_.assign(n, -1);
@@ -657,7 +779,7 @@ std::vector<std::int64_t> PebbleGame::clusters() {
   }
   for (auto& id : label) id = rename[static_cast<std::size_t>(id)];
   cluster_sizes_ = std::move(sizes);
-  cstat_.clear(), crigid_.clear(), ucl_.clear(), first_of_.clear(), id_of_.clear();
+  cstat_.clear(), crigid_.clear(), ucl_.clear(), ucm_.clear(), ucs_.clear(), first_of_.clear(), id_of_.clear();
   return label;
 }
 

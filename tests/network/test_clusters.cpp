@@ -13,6 +13,7 @@
 #include "jamkit/network/clusters.hpp"
 #include "jamkit/network/rigidity.hpp"
 #include "network/packings.hpp"
+#include "network/pebble_reference.hpp"
 #include "network/rigidity_packings.hpp"
 
 using namespace jamkit;
@@ -168,6 +169,60 @@ TEST_CASE("pebble game on the torus: image shifts decide the third pebble", "[un
   }
 }
 
+TEST_CASE("pebble game: (k,2)-tight components merge, and bonds inside them are rejected without a search", "[unit][known-answer]") {
+  // Two winding pairs (each rigid on the torus: 2 dof left, its translations), joined by two
+  // bonds: one rigid set of 4; a fifth vertex held by two (k = 3: three) more. The game keeps
+  // these as components (docs/rigidity.md): a merge that lost or kept an edge inside the union
+  // would leave the wrong pebbles, and a later independent bond would be refused or a redundant
+  // one kept. The reference game (no components) gives the same bonds.
+  for (int k : {2, 3}) {
+    INFO("k " << k);
+    std::vector<Bond> bonds;
+    const auto pair = [&](int a, int b) {  // k|V| - 2 bonds between a and b, two images
+      for (int c = 0; c < 2 * k - 3; ++c) bonds.push_back({a, b, 0, 0});
+      bonds.push_back({a, b, 1, 0});
+    };
+    pair(0, 1);
+    pair(2, 3);
+    bonds.push_back({1, 2});
+    bonds.push_back({1, 3});
+    const std::size_t joined = bonds.size();
+    bonds.push_back({0, 2});  // inside the union: redundant
+    bonds.push_back({0, 4});
+    bonds.push_back({2, 4});
+    if (k == 3) bonds.push_back({0, 4});
+    const std::size_t held = bonds.size();
+    bonds.push_back({1, 4});  // inside again
+    PebbleGame g(5, k);
+    test::ReferencePebbleGame ref(5, k);
+    std::vector<bool> kept;
+    for (std::size_t e = 0; e < bonds.size(); ++e) {
+      const auto before = g.component_rejections();
+      const bool f = g.add_bond(bonds[e].a, bonds[e].b, bonds[e].gx, bonds[e].gy);
+      CHECK(f == ref.add_bond(bonds[e].a, bonds[e].b, bonds[e].gx, bonds[e].gy));
+      kept.push_back(f);
+      // Rejected by the component check exactly for the two bonds inside the union.
+      CHECK((g.component_rejections() > before) == (e == joined || e == held));
+      if (e + 1 == joined) {  // both pairs and the join: one component of 4
+        CHECK(g.tight_component(0) >= 0);
+        for (int v : {1, 2, 3}) CHECK(g.tight_component(v) == g.tight_component(0));
+        CHECK(g.tight_component_size(g.tight_component(0)) == 4);
+        CHECK(g.tight_component(4) == -1);
+      }
+    }
+    CHECK(!kept[joined]);
+    CHECK(!kept[held]);
+    CHECK(g.independent_bonds() == k * 5 - 2);
+    CHECK(g.free_pebbles() == 2);
+    CHECK(g.tight_component_size(g.tight_component(4)) == 5);
+    CHECK(g.condensed_moves() >= 4);
+    const auto label = g.clusters();
+    CHECK(label == ref.clusters());
+    CHECK(std::all_of(label.begin(), label.end(), [](std::int64_t c) { return c == 0; }));  // one cluster
+    CHECK(g.cluster_sizes() == std::vector<std::int64_t>{5});
+  }
+}
+
 namespace {
 network::ForceNetwork net_of(const core::Packing& p, double mu) {
   network::NetworkOptions o;
@@ -255,7 +310,6 @@ TEST_CASE("independent bonds equal the SPQR rank on the LAMMPS fixture", "[prope
   check_rank_equality(m.packing, 0.0);
 }
 
-#include "network/pebble_reference.hpp"
 
 namespace {
 // Random contact-like networks: n points in a unit box, bonds between pairs closer than r (on a
@@ -302,7 +356,8 @@ TEST_CASE("pebble game: the same bonds and clusters as the reference game on ran
   // The reference is the first, unoptimized game (tests/network/pebble_reference.cpp): the
   // independent bonds (a matroid rank) and the clusters (unique) do not depend on how they are
   // found, and the cluster ids follow the lowest bond of each cluster in both.
-  int compared = 0, nontrivial = 0, unbalanced = 0;
+  int compared = 0, nontrivial = 0, unbalanced = 0, components = 0;
+  std::int64_t rejections = 0, moves = 0;
   for (int k : {2, 3})
     for (int trivial : {3, 2})
       for (bool periodic : {false, true})
@@ -317,15 +372,34 @@ TEST_CASE("pebble game: the same bonds and clusters as the reference game on ran
           PebbleGame fast(n, k, trivial);
           test::ReferencePebbleGame ref(n, k, trivial);
           for (const Bond& b : bonds) {
+            const auto before = fast.component_rejections();
             const bool f = fast.add_bond(b.a, b.b, b.gx, b.gy);
             const bool r0 = ref.add_bond(b.a, b.b, b.gx, b.gy);
             REQUIRE(f == r0);  // the same bonds independent, one by one
+            // A bond rejected without a search (both ends in one (k,2)-tight component) is one
+            // the reference finds redundant by its searches.
+            if (fast.component_rejections() > before) REQUIRE(!r0);
           }
+          rejections += fast.component_rejections();
+          moves += fast.condensed_moves();
           CHECK(fast.independent_bonds() == ref.independent_bonds());
           CHECK(fast.free_pebbles() == ref.free_pebbles());
           const auto lf = fast.clusters();
           const auto lr = ref.clusters();
           CHECK(lf == lr);
+          // Every component is rigid: the bonds among its vertices lie in one cluster of the
+          // reference (a merge of sets that are not rigid together would split them), and it
+          // holds at most the particles of that cluster.
+          std::map<std::int32_t, std::set<std::int64_t>> comp_labels;
+          for (std::size_t e = 0; e < bonds.size(); ++e) {
+            const std::int32_t ca = fast.tight_component(bonds[e].a);
+            if (ca >= 0 && ca == fast.tight_component(bonds[e].b)) comp_labels[ca].insert(lr[e]);
+          }
+          for (const auto& [c, ls] : comp_labels) {
+            CHECK(ls.size() == 1);
+            CHECK(fast.tight_component_size(c) <= ref.cluster_sizes()[static_cast<std::size_t>(*ls.begin())]);
+          }
+          components += static_cast<int>(comp_labels.size());
           // Particles per cluster: the distinct ends of its bonds.
           std::vector<std::set<int>> ends(ref.cluster_sizes().size());
           for (std::size_t e = 0; e < lr.size(); ++e)
@@ -347,4 +421,8 @@ TEST_CASE("pebble game: the same bonds and clusters as the reference game on ran
   // around the box (the periodic rule).
   CHECK(nontrivial > 20);
   CHECK(unbalanced > 5);
+  // ... and (k,2)-tight components: merged, re-wired, and bonds rejected by them.
+  CHECK(components > 20);
+  CHECK(rejections > 100);
+  CHECK(moves > 500);
 }

@@ -54,13 +54,26 @@ class PebbleGame {
   std::int64_t unbalanced_tight_events() const { return unbalanced_tight_; }
   std::int64_t pebble_searches() const { return searches_; }
   std::int64_t search_steps() const { return steps_; }
+  // Maintained (k,2)-tight components (docs/rigidity.md): the component holding vertex v (its
+  // root vertex; -1: in none) and its vertex count; bonds rejected because both ends lay in one
+  // component (no search); vertices re-wired onto a component's hub so far.
+  std::int32_t tight_component(std::int32_t v) const { return uroot_[static_cast<std::size_t>(v)]; }
+  std::int32_t tight_component_size(std::int32_t root) const { return usize_[static_cast<std::size_t>(root)]; }
+  std::int64_t component_rejections() const { return component_rejections_; }
+  std::int64_t condensed_moves() const { return condensed_moves_; }
 
  private:
   using Gain = std::array<std::int32_t, 2>;
   bool gather(std::int32_t u, std::int32_t v, int target);
   bool search(std::int32_t from);                 // free pebble to `from` (vis_ == stamp_ blocks)
   void reverse(std::int32_t e);
-  void insert_edge(std::int32_t tail, std::int32_t head, Gain g);
+  // bond: index of the bond the edge stands for, -1 for a virtual edge of a condensed component.
+  void insert_edge(std::int32_t tail, std::int32_t head, Gain g, std::int32_t bond = -1);
+  void remove_edge(std::int32_t e);             // its pebble returns to the tail
+  // The (k,2)-tight set `set` (closed reach of a failed search, plus the bond just inserted) and
+  // every component it meets become one component whose edges are re-wired into a star on one
+  // hub (clusters.cpp): the same span, so the same game, but a search crosses it in O(1).
+  void condense(const std::vector<std::int32_t>& set);
   // Potentials over vertices marked reach_ (edges of the pebble graph among them); false when
   // some cycle has a non-zero gain. pot_ receives them relative to `root`.
   bool balanced(const std::vector<std::int32_t>& set, std::int32_t root);
@@ -68,7 +81,6 @@ class PebbleGame {
   // `set` (potentials pot_ when balanced) with the blocks it overlaps enough (clusters.cpp).
   void new_block(const std::vector<std::int32_t>& set, bool is_balanced);
   std::int32_t find(std::int32_t x);              // root of x's block (x in one), pot in boff_
-  void find_dead(std::int32_t u, std::int32_t v); // blocks a search for pebbles to u, v may skip
   // clusters(): is a free pebble (or a vertex excluded from the cluster) reachable from y, the
   // pinned ends and the members blocking? 1 yes, 0 no (visited_ = the reach), 2 excluded by
   // the periodic rule (ucl_, clusters.cpp).
@@ -84,6 +96,16 @@ class PebbleGame {
   std::vector<std::int32_t> tail_, head_;           // independent edges, oriented
   std::vector<Gain> gain_;                          // from tail to head
   std::vector<std::int32_t> bond_a_, bond_b_;       // every bond added
+  std::vector<std::int32_t> edge_bond_, bond_edge_; // edge -> its bond (-1 virtual); bond -> live edge (-1)
+  std::vector<std::int32_t> free_edges_;            // removed edge ids, reused
+  std::vector<std::int32_t> bhead_, bnext_;         // per vertex, per bond end (2 bond + side): bonds at it
+  // (k,2)-tight components: uroot_ per vertex (-1: none), members as a list (unext_), per root
+  // ulast_ (last member), usize_, uhub_ (the vertex every other member's virtual edges go to).
+  std::vector<std::int32_t> uroot_, unext_, ulast_, usize_, uhub_;
+  std::vector<std::uint32_t> wst_;
+  std::uint32_t wstamp_ = 0;
+  std::vector<std::int32_t> movers_;
+  std::int64_t component_rejections_ = 0, condensed_moves_ = 0;
   std::vector<Gain> bond_gain_;
   std::vector<std::uint32_t> vis_;
   std::uint32_t stamp_ = 0;
@@ -96,9 +118,6 @@ class PebbleGame {
   std::vector<Gain> boff_;
   std::vector<char> bbal_, bcomplete_;
   std::vector<std::int32_t> bsize_;
-  std::int32_t dead_[2] = {-1, -1}, force_[2] = {-1, -1};
-  int n_dead_ = 0;
-  char skipped_[2] = {0, 0};
   std::vector<std::int32_t> rcount_;                // scratch per root in new_block
   std::vector<Gain> rshift_;
   std::vector<char> rok_;
@@ -115,6 +134,8 @@ class PebbleGame {
   std::vector<std::int32_t> ucl_;                   // (k,2)-tight cluster holding the vertex (-1)
   std::vector<std::uint32_t> utouch_, useen_;       // per such cluster: met by this cluster / this probe
   std::uint32_t useen_stamp_ = 0;
+  std::vector<std::uint32_t> ucm_, ucs_;            // per (k,2)-tight component: met by this cluster / this probe
+  std::uint32_t ucs_stamp_ = 0;
   std::vector<std::int64_t> first_of_, id_of_;      // lowest first bond of a cluster holding the vertex, its id
   std::vector<Gain> cpot_;
   std::vector<std::uint32_t> vw_;
