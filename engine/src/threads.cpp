@@ -18,6 +18,8 @@ constexpr int kWindow = 16;         // steps per measured window
 constexpr int kProbeWindow = 4;     // steps per probe of the other team size
 constexpr int kFirstProbeWait = 1;  // windows before the first probe, and after a switch
 constexpr int kMaxProbeWait = 256;  // longest wait between probes (windows)
+constexpr double kAbortFactor = 2.0;  // a probe step this much slower than the choice ends the probe
+constexpr int kFarBackoff = 8;      // wait multiplier after a probe that lost by far (> 1.5x)
 
 struct State {
   int max = 0;                   // 0 until set_max_threads or the first governor
@@ -113,7 +115,19 @@ void TeamGovernor::end_step(bool rebuilt) {
   ++s.steps[static_cast<std::size_t>(team_)];
   if (!rebuilt) s.acc_ns += ns, ++s.acc_steps;
   const int window = s.probing ? kProbeWindow : kWindow;
-  if (++s.window_steps < window) return;
+  ++s.window_steps;
+  // A probe whose second step (the first after a team change is slow even on an idle machine)
+  // takes more than kAbortFactor times the choice's mean has lost by far: end it now. On a
+  // machine where another process keeps a core busy a two-thread step waits for a descheduled
+  // thread and costs ~10 normal steps, so the probe's remaining steps would cost most of its price.
+  if (s.probing && s.window_steps == 2 && !rebuilt && s.choice_ns > 0.0 && ns > kAbortFactor * s.choice_ns) {
+    s.probing = false;
+    s.windows_since_probe = 0;
+    s.probe_wait = std::min(kFarBackoff * s.probe_wait, kMaxProbeWait);
+    s.acc_ns = 0.0, s.acc_steps = 0, s.window_steps = 0;
+    return;
+  }
+  if (s.window_steps < window) return;
   const double mean = s.acc_steps > 0 ? s.acc_ns / s.acc_steps : 0.0;
   const bool timed = s.acc_steps >= window / 2;
   s.acc_ns = 0.0, s.acc_steps = 0, s.window_steps = 0;
@@ -128,7 +142,7 @@ void TeamGovernor::end_step(bool rebuilt) {
     } else {
       // Lost: wait longer before the next probe, much longer when it lost by far (a probe
       // of a team twice as slow costs twice its steps).
-      s.probe_wait = std::min((mean > 1.5 * s.choice_ns ? 4 : 2) * s.probe_wait, kMaxProbeWait);
+      s.probe_wait = std::min((mean > 1.5 * s.choice_ns ? kFarBackoff : 2) * s.probe_wait, kMaxProbeWait);
     }
     return;
   }

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <chrono>
 #include <numeric>
+#include <thread>
 
 #include <omp.h>
 
@@ -227,4 +229,32 @@ TEST_CASE("the team governor: every step counted, the same bits as one thread", 
   CHECK(p1.x == p2.x);
   CHECK(p1.y == p2.y);
   CHECK(p1.angle == p2.angle);
+}
+
+TEST_CASE("the thread governor ends a probe of a far slower team after its second step", "[engine][unit]") {
+  // Steps whose cost depends on the team, as on a machine where another process keeps one core
+  // busy: a two-thread step 20x a one-thread step (sleeps; only the ratio matters, and it stays
+  // far above the abort factor 2 on a loaded machine). The first window (16 steps) runs at the
+  // maximum, the governor switches to one thread after its first probe, then probes two threads
+  // again after 1, 8 and 64 windows: each probe ends after 2 steps (before: 4 steps per probe and
+  // waits of 1, 4, 16, 64 windows, 32 two-thread steps in these 2000).
+  REQUIRE(engine::set_max_threads(2) == 2);
+  const std::vector<std::int64_t> before = engine::team_steps();
+  {
+    engine::TeamGovernor gov(10000, 10000);
+    for (int step = 0; step < 2000; ++step) {
+      gov.begin_step();
+      const bool two = omp_get_max_threads() == 2;
+      std::this_thread::sleep_for(std::chrono::microseconds(two ? 10000 : 500));
+      gov.end_step(false);
+    }
+  }
+  const std::vector<std::int64_t> after = engine::team_steps();
+  engine::set_max_threads(1);
+  const std::int64_t one = after[1] - before[1], two = after[2] - before[2];
+  INFO("one-thread steps " << one << ", two-thread steps " << two);
+  CHECK(one + two == 2000);
+  CHECK(two >= 16 + 2);        // the first window and at least one probe
+  CHECK(two <= 16 + 2 * 4);    // every probe ended after 2 steps
+  CHECK((two - 16) % 2 == 0);
 }

@@ -34,9 +34,11 @@ std::string describe_team_steps();
 
 // Chooses the team size of each MD step: windows of 16 steps with the current choice, and now
 // and then a probe of 4 steps with the other candidate (1 or the maximum); the faster per step
-// (steps with a neighbour-list rebuild not counted) becomes the choice. A probe that loses
-// waits 2x (4x if it was more than 1.5x slower) longer before the next one, up to 256 windows,
-// so a choice that keeps winning costs well under 1% in probes. The state is kept across loops
+// (steps with a neighbour-list rebuild not counted) becomes the choice. A probe whose second
+// step is more than 2x the choice's mean ends there (the first step after a team change is slow
+// even on an idle machine). A probe that loses waits 2x (8x if it was more than 1.5x slower, or
+// ended early) longer before the next one, up to 256 windows, so a choice that keeps winning
+// costs well under 1% in probes. The state is kept across loops
 // (process-wide), so a protocol's many relaxations share what was measured.
 class TeamGovernor {
  public:
