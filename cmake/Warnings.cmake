@@ -19,8 +19,9 @@ if(JAMKIT_SANITIZE)
   # -O1 -g1 (after the build type's -O2 -g, so these win): the instrumented build compiles in
   # about half the time (Eigen's SVD in solvers/src/qr_dense.cpp: 362 -> 173 CPU s), and line
   # tables are all a sanitizer's report needs (docs/fuzzing.md, Sanitizers in CI).
-  # (GCC 12 at -O1 warns maybe-uninitialized inside libstdc++'s <regex>: a known false positive.)
-  target_compile_options(jamkit_warnings INTERFACE -O1 -g1 -Wno-maybe-uninitialized -fsanitize=address,undefined
+  # (GCC 12 at -O1 warns (maybe-)uninitialized inside libstdc++'s <regex> and the AVX-512
+  # intrinsics Eigen uses: known false positives; the normal build keeps both warnings.)
+  target_compile_options(jamkit_warnings INTERFACE -O1 -g1 -Wno-maybe-uninitialized -Wno-uninitialized -fsanitize=address,undefined
     -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(jamkit_warnings INTERFACE -fsanitize=address,undefined)
 endif()
