@@ -58,6 +58,14 @@ int ensure_max() {
   return s.max;
 }
 
+// A probe lost: back to the choice, and wait longer before the next probe, much longer when
+// it lost by far (a probe of a team twice as slow costs twice its steps).
+void lost_probe(State& s, bool by_far) {
+  s.probing = false;
+  s.windows_since_probe = 0;
+  s.probe_wait = std::min((by_far ? kFarBackoff : 2) * s.probe_wait, kMaxProbeWait);
+}
+
 }  // namespace
 
 int available_cpus() { return std::max(1, omp_get_num_procs()); }
@@ -121,10 +129,8 @@ void TeamGovernor::end_step(bool rebuilt) {
   // machine where another process keeps a core busy a two-thread step waits for a descheduled
   // thread and costs ~10 normal steps, so the probe's remaining steps would cost most of its price.
   if (s.probing && s.window_steps == 2 && !rebuilt && s.choice_ns > 0.0 && ns > kAbortFactor * s.choice_ns) {
-    s.probing = false;
-    s.windows_since_probe = 0;
-    s.probe_wait = std::min(kFarBackoff * s.probe_wait, kMaxProbeWait);
     s.acc_ns = 0.0, s.acc_steps = 0, s.window_steps = 0;
+    lost_probe(s, true);
     return;
   }
   if (s.window_steps < window) return;
@@ -133,16 +139,14 @@ void TeamGovernor::end_step(bool rebuilt) {
   s.acc_ns = 0.0, s.acc_steps = 0, s.window_steps = 0;
   if (!timed) return;  // mostly rebuilds: measure again
   if (s.probing) {
-    s.probing = false;
-    s.windows_since_probe = 0;
     if (s.choice_ns > 0.0 && mean < 0.97 * s.choice_ns) {
+      s.probing = false;
+      s.windows_since_probe = 0;
       s.choice = team_;  // the other team size was faster
       s.choice_ns = mean;
       s.probe_wait = kFirstProbeWait;
     } else {
-      // Lost: wait longer before the next probe, much longer when it lost by far (a probe
-      // of a team twice as slow costs twice its steps).
-      s.probe_wait = std::min((mean > 1.5 * s.choice_ns ? kFarBackoff : 2) * s.probe_wait, kMaxProbeWait);
+      lost_probe(s, mean > 1.5 * s.choice_ns);
     }
     return;
   }
