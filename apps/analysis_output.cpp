@@ -497,14 +497,4 @@ void write_text_file(const std::string& path, const std::string& text, const cha
   write_output_file(path, text, flag);  // temporary + rename, regular files only
 }
 
-void add_fit_weights_option(CLI::App& cmd, network::BinVariance& variance) {
-  const std::map<std::string, network::BinVariance> names = {{"mighell", network::BinVariance::mighell},
-                                                             {"observed", network::BinVariance::observed}};
-  cmd.add_option("--fit-weights", variance,
-                 "Weights of the P(f) fits: mighell (var n+1, the default) or observed (var n, the paper's "
-                 "reciprocal variance); docs/fits.md")
-      ->transform(CLI::CheckedTransformer(names, CLI::ignore_case))
-      ->default_str("mighell");
-}
-
 }  // namespace jamkit::apps

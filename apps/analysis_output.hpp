@@ -14,8 +14,15 @@
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+
+// CLI11 is declared only: its header costs ~10 CPU s per unit, and only the command units
+// (apps/commands.hpp) and the option definitions need it.
+namespace CLI {
+class App;
+class Option;
+class Validator;
+}  // namespace CLI
 
 #include "progress.hpp"
 #include "jamkit/core/run_store.hpp"

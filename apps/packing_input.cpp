@@ -1,9 +1,12 @@
 #include "packing_input.hpp"
+#include "analysis_output.hpp"
 
 #include <cmath>
+#include <map>
 #include <optional>
 #include <string>
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include "jamkit/core/error.hpp"
@@ -144,6 +147,17 @@ nlohmann::json input_json(const PackingInput& p) {
     j["lammps_timestep"] = p.lammps_timestep;
   }
   return j;
+}
+
+// Declared in analysis_output.hpp; here with the other shared options, where CLI11 is included.
+void add_fit_weights_option(CLI::App& cmd, network::BinVariance& variance) {
+  const std::map<std::string, network::BinVariance> names = {{"mighell", network::BinVariance::mighell},
+                                                             {"observed", network::BinVariance::observed}};
+  cmd.add_option("--fit-weights", variance,
+                 "Weights of the P(f) fits: mighell (var n+1, the default) or observed (var n, the paper's "
+                 "reciprocal variance); docs/fits.md")
+      ->transform(CLI::CheckedTransformer(names, CLI::ignore_case))
+      ->default_str("mighell");
 }
 
 }  // namespace jamkit::apps

@@ -21,13 +21,3 @@ target_include_directories(jamkit_solvers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(jamkit_solvers
   PUBLIC jamkit::core
   PRIVATE GSL::gsl OpenMP::OpenMP_CXX jamkit_suitesparse LAPACK::LAPACK BLAS::BLAS PkgConfig::IPOPT Eigen3::Eigen ${CMAKE_DL_LIBS} jamkit_warnings)
-if(JAMKIT_SANITIZE)
-  # The dense SVD/QR instantiations take 173 CPU s to compile instrumented at -O1, 96 at -O0;
-  # the dense path only serves small matrices (docs/fuzzing.md, Sanitizers in CI).
-  set_source_files_properties(src/qr_dense.cpp PROPERTIES COMPILE_OPTIONS "-O0;-fno-sanitize=undefined")
-  # The other Eigen-dense units: AddressSanitizer only (UBSan inside Eigen's templates costs a
-  # third of their compile time: least_squares_gsl.cpp 64 -> 43 CPU s); our own code in them
-  # keeps its bounds checks.
-  set_source_files_properties(src/least_squares_gsl.cpp src/min_norm_dense.cpp src/lp_factor_dense.cpp
-    PROPERTIES COMPILE_OPTIONS -fno-sanitize=undefined)
-endif()

@@ -2,11 +2,8 @@
 # (run those with: build/tests/<exe> "[slow]").
 include(Catch)
 
-add_library(jamkit_test_main OBJECT test_main.cpp)
-target_link_libraries(jamkit_test_main PUBLIC Catch2::Catch2)
-# Catch2's runner (its whole implementation, one unit) at -O1 without debug info: 35 CPU s to
-# compile instead of 72 at -O2 -g (48 at -O3), and no test's time depends on it.
-set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "-O1;-g0")
+# Catch2's runner comes precompiled with Debian's catch2 (Catch2::Catch2WithMain,
+# libCatch2WithMain.a): compiling its implementation ourselves cost 20-35 CPU s per build.
 
 set(JAMKIT_TEST_DEFS
   JAMKIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
@@ -17,8 +14,8 @@ set(JAMKIT_TEST_DEFS
 # sanitized CI subset builds it alone: scripts/test.sh).
 function(jamkit_add_tests name)
   cmake_parse_arguments(T "NO_CLI" "" "SOURCES;LIBS" ${ARGN})
-  add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:jamkit_test_main>)
-  target_link_libraries(${name} PRIVATE Catch2::Catch2 jamkit_warnings ${T_LIBS})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE Catch2::Catch2WithMain jamkit_warnings ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ${JAMKIT_TEST_DEFS})
   if(NOT T_NO_CLI)
@@ -92,8 +89,8 @@ endif()
 
 # jamkit export/import lammps end to end (docs/lammps.md): its LAMMPS case exits 77 when lmp or
 # mpirun is absent, which CTest reports as skipped.
-add_executable(jamkit_lammps_tests apps/test_lammps_export_cli.cpp $<TARGET_OBJECTS:jamkit_test_main>)
-target_link_libraries(jamkit_lammps_tests PRIVATE Catch2::Catch2 jamkit_warnings jamkit::engine jamkit::core
+add_executable(jamkit_lammps_tests apps/test_lammps_export_cli.cpp)
+target_link_libraries(jamkit_lammps_tests PRIVATE Catch2::Catch2WithMain jamkit_warnings jamkit::engine jamkit::core
   nlohmann_json::nlohmann_json)
 target_include_directories(jamkit_lammps_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(jamkit_lammps_tests PRIVATE ${JAMKIT_TEST_DEFS})

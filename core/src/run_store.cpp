@@ -19,7 +19,6 @@
 #include <functional>
 #include <mutex>
 #include <random>
-#include <regex>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -123,9 +122,14 @@ int hdf5_errno() {
            },
            &text);
   H5Eclear2(H5E_DEFAULT);
-  static const std::regex re("errno = ([0-9]+)");
-  std::smatch m;
-  if (std::regex_search(text, m, re)) return std::stoi(m[1].str());
+  // HDF5 writes "... errno = 28, error message = ..." (std::regex cost 10 CPU s to compile here).
+  const std::string key = "errno = ";
+  for (std::size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
+    int e = 0;
+    const char* first = text.data() + at + key.size();
+    const auto [end, ec] = std::from_chars(first, text.data() + text.size(), e);
+    if (ec == std::errc() && end != first) return e;
+  }
   return 0;
 }
 

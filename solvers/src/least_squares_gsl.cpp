@@ -3,10 +3,12 @@
 #include "jamkit/solvers/least_squares.hpp"
 
 #include <gsl/gsl_errno.h>
+#include <gsl/gsl_linalg.h>
+#include <gsl/gsl_matrix.h>
 #include <gsl/gsl_multifit_nlinear.h>
 #include <gsl/gsl_vector.h>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -164,24 +166,46 @@ void covariance(Context& ctx, LeastSquaresReport& rep, double rank_tol) {
   const auto n = static_cast<Eigen::Index>(prob.n_parameters);
   rep.covariance.assign(static_cast<std::size_t>(n * n), kNaN);
   rep.standard_errors.assign(static_cast<std::size_t>(n), kNaN);
+  if (n == 0) return;
   Eigen::MatrixXd J;
   if (!physical_jacobian(ctx, rep.parameters, J)) return;
   for (Eigen::Index i = 0; i < J.rows(); ++i)
     J.row(i) *= std::sqrt(prob.weights.empty() ? 1.0 : prob.weights[static_cast<std::size_t>(i)]);
-  Eigen::VectorXd scale = J.colwise().norm().transpose();
-  for (Eigen::Index j = 0; j < n; ++j)
-    if (!(scale(j) > 0.0)) scale(j) = 1.0;  // a parameter with no influence: caught as null direction
-  const Eigen::MatrixXd Js = J * scale.cwiseInverse().asDiagonal();
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeThinV);
-  const Eigen::VectorXd& s = svd.singularValues();
-  const Eigen::MatrixXd& V = svd.matrixV();
-  const double smax = s.size() > 0 ? s(0) : 0.0;
+  Eigen::VectorXd scale(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    double ss = 0.0;
+    for (Eigen::Index i = 0; i < J.rows(); ++i) ss += J(i, j) * J(i, j);
+    scale(j) = ss > 0.0 ? std::sqrt(ss) : 1.0;  // a parameter with no influence: caught as null direction
+  }
+  // SVD Js = U S V^T by GSL's one-sided Jacobi (accurate small singular values). It needs at
+  // least as many rows as columns: zero rows added below change neither S nor V.
+  const Eigen::Index rows = std::max(J.rows(), n);
+  gsl_matrix* a = gsl_matrix_calloc(static_cast<std::size_t>(rows), static_cast<std::size_t>(n));
+  gsl_matrix* q = gsl_matrix_alloc(static_cast<std::size_t>(n), static_cast<std::size_t>(n));
+  gsl_vector* sv = gsl_vector_alloc(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < J.rows(); ++i)
+    for (Eigen::Index j = 0; j < n; ++j)
+      gsl_matrix_set(a, static_cast<std::size_t>(i), static_cast<std::size_t>(j), J(i, j) / scale(j));
+  const int status = gsl_linalg_SV_decomp_jacobi(a, q, sv);
+  Eigen::VectorXd s(n);
+  Eigen::MatrixXd V(n, n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    s(k) = gsl_vector_get(sv, static_cast<std::size_t>(k));
+    for (Eigen::Index j = 0; j < n; ++j) V(j, k) = gsl_matrix_get(q, static_cast<std::size_t>(j), static_cast<std::size_t>(k));
+  }
+  gsl_vector_free(sv);
+  gsl_matrix_free(q);
+  gsl_matrix_free(a);
+  if (status != GSL_SUCCESS) return;
+  double smax = 0.0;
+  for (Eigen::Index k = 0; k < n; ++k) smax = std::max(smax, s(k));
   Eigen::MatrixXd Cs = Eigen::MatrixXd::Zero(n, n);
   std::vector<char> undetermined(static_cast<std::size_t>(n), 0);
   int rank = 0;
   for (Eigen::Index k = 0; k < s.size(); ++k) {
     if (smax > 0.0 && s(k) > rank_tol * smax) {
-      Cs += V.col(k) * V.col(k).transpose() / (s(k) * s(k));
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index j = 0; j < n; ++j) Cs(i, j) += V(i, k) * V(j, k) / (s(k) * s(k));
       ++rank;
     } else {
       for (Eigen::Index j = 0; j < n; ++j)
@@ -189,9 +213,12 @@ void covariance(Context& ctx, LeastSquaresReport& rep, double rank_tol) {
     }
   }
   rep.covariance_rank = rank;
-  const Eigen::MatrixXd C = scale.cwiseInverse().asDiagonal() * Cs * scale.cwiseInverse().asDiagonal();
+  Eigen::MatrixXd C(n, n);
   for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = 0; j < n; ++j) rep.covariance[static_cast<std::size_t>(i * n + j)] = C(i, j);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      C(i, j) = Cs(i, j) / (scale(i) * scale(j));
+      rep.covariance[static_cast<std::size_t>(i * n + j)] = C(i, j);
+    }
   for (Eigen::Index j = 0; j < n; ++j) {
     const auto ju = static_cast<std::size_t>(j);
     if (!undetermined[ju] && !rep.at_bound[ju]) rep.standard_errors[ju] = std::sqrt(C(j, j));

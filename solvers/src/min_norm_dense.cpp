@@ -1,11 +1,16 @@
-// Dense Eigen backend of solvers::solve_min_norm: the complete orthogonal decomposition
-// E P = Q [T 0; 0 0] Z gives the minimum-norm least-squares solution directly, dependent rows or
-// not. The reference for the CHOLMOD backend on small systems; O(m n min(m, n)) time.
-#include <Eigen/Dense>
+// Dense backend of solvers::solve_min_norm: LAPACK's dgelsd (SVD by divide and conquer) gives
+// the minimum-norm least-squares solution directly, dependent rows or not; singular values below
+// max(m, n) eps s_max count as zero (numpy's lstsq rule). The reference for the CHOLMOD backend
+// on small systems; O(m n min(m, n)) time.
+#include <Eigen/Core>
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
+#include <vector>
 
 #include "jamkit/solvers/min_norm.hpp"
+#include "lapack.hpp"
 
 namespace jamkit::solvers {
 
@@ -21,10 +26,25 @@ MinNormReport min_norm_dense(const SparseMatrix& e, std::span<const double> r, c
   if (m > 0 && n > 0) {
     Eigen::MatrixXd d = Eigen::MatrixXd::Zero(m, n);
     for (const auto& t : e.triplets()) d(t.row, t.col) += t.value;
-    const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(d);
+    const int mi = lapack::dim(m, "min-norm rows"), ni = lapack::dim(n, "min-norm columns");
+    const int nrhs = 1, ldb = std::max(mi, ni);
+    // b holds r on entry (m rows) and x on exit (n rows).
+    std::vector<double> b(static_cast<std::size_t>(ldb), 0.0);
+    std::copy(r.begin(), r.begin() + m, b.begin());
+    std::vector<double> s(static_cast<std::size_t>(std::min(mi, ni)));
+    const double rcond = static_cast<double>(ldb) * std::numeric_limits<double>::epsilon();
+    int rank = 0, lwork = -1, info = 0, iwork_query = 0;
+    double query = 0.0;
+    dgelsd_(&mi, &ni, &nrhs, d.data(), &mi, b.data(), &ldb, s.data(), &rcond, &rank, &query, &lwork, &iwork_query,
+            &info);
+    lwork = lapack::workspace(query);
+    std::vector<double> work(static_cast<std::size_t>(lwork));
+    std::vector<int> iwork(static_cast<std::size_t>(std::max(iwork_query, 1)));
+    dgelsd_(&mi, &ni, &nrhs, d.data(), &mi, b.data(), &ldb, s.data(), &rcond, &rank, work.data(), &lwork,
+            iwork.data(), &info);
+    if (info != 0) throw std::runtime_error("dense minimum-norm solve (LAPACK dgelsd) did not converge: info = " + std::to_string(info));
     rep.factorize_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const Eigen::VectorXd dx = cod.solve(Eigen::Map<const Eigen::VectorXd>(r.data(), m));
-    for (Eigen::Index i = 0; i < n; ++i) rep.x[static_cast<std::size_t>(i)] = dx(i);
+    std::copy(b.begin(), b.begin() + n, rep.x.begin());
   } else {
     rep.factorize_s = 0.0;
   }
