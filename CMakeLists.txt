@@ -12,6 +12,7 @@ endif()
 
 option(JAMKIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(JAMKIT_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(JAMKIT_TESTS_WITHOUT_CLI "Register only the tests that do not run the jamkit command ([cli] excluded) and build no test binary after it (the sanitized CI subset: scripts/test.sh)" OFF)
 option(JAMKIT_FUZZ "Build the libFuzzer harnesses (clang only; scripts/fuzz.sh)" OFF)
 option(JAMKIT_NATIVE "Tune for the build machine (-march=native): the suite builds and runs on one machine" ON)
 option(JAMKIT_PYTHON_MODULE "Build the Python module `jamkit` (pybind11, for /usr/bin/python3; docs/python.md)" ON)

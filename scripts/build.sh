@@ -4,7 +4,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=build; extra=()
 if [[ "${1:-}" == "--sanitize" ]]; then
-  dir=build-asan; extra=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DJAMKIT_SANITIZE=ON)
+  dir=build-asan; extra=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DJAMKIT_SANITIZE=ON -DJAMKIT_TESTS_WITHOUT_CLI=OFF)
 fi
 cmake -S . -B "$dir" "${extra[@]}" > "$dir.configure.log" 2>&1 || { cat "$dir.configure.log"; exit 1; }
 grep -E "^-- (jamkit|  )" "$dir.configure.log" || true

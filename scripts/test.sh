@@ -3,10 +3,12 @@
 # CI runs (.ci/run). Suites:
 #   normal        every test except [slow] in the normal build (build/)
 #   sanitize-ci   an AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/) of the
-#                 fuzz replay driver (the core library: every reader of user input) and the
-#                 solvers test binary: the replay of every fuzzing corpus and past finding, and
-#                 every solvers test (unit, property, known-answer). Only these: a sanitized
-#                 build of the whole jamkit command does not fit CI's time (docs/fuzzing.md)
+#                 fuzz replay driver (the core library: every reader of user input), the solvers
+#                 test binary and the engine's hard-case binary: the replay of every fuzzing
+#                 corpus and past finding, every solvers test (unit, property, known-answer), and
+#                 the engine's [hard-case] tests (blow-ups, NaN positions, the parameter grid).
+#                 Only these: a sanitized build of the whole jamkit command does not fit CI's
+#                 time (docs/fuzzing.md)
 #   sanitize      the whole suite in the sanitized build
 #   usage: scripts/test.sh [--normal | --sanitize-ci | --sanitize | --all]
 #     (no option: normal, then sanitize-ci — CI; --all: normal, then sanitize)
@@ -20,8 +22,9 @@ case "${1:-}" in
   --all) suites=(normal sanitize) ;;
   *) echo "usage: scripts/test.sh [--normal | --sanitize-ci | --sanitize | --all]" >&2; exit 2 ;;
 esac
-# The test binaries of sanitize-ci (their CTest label is the binary's name) and the fuzz replays.
-ci_binaries=(jamkit_solvers_tests)
+# The test binaries of sanitize-ci (their CTest label is the binary's name) and the fuzz replays;
+# JAMKIT_TESTS_WITHOUT_CLI registers only their tests that need no jamkit command (tests/CMakeLists.txt).
+ci_binaries=(jamkit_solvers_tests jamkit_engine_safety_tests)
 scripts/install-deps.sh
 for s in "${suites[@]}"; do
   start=$SECONDS
@@ -35,7 +38,7 @@ for s in "${suites[@]}"; do
       dir=build-asan ;;
     sanitize-ci)
       dir=build-asan
-      cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJAMKIT_SANITIZE=ON > "$dir.configure.log" 2>&1 \
+      cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJAMKIT_SANITIZE=ON -DJAMKIT_TESTS_WITHOUT_CLI=ON > "$dir.configure.log" 2>&1 \
         || { cat "$dir.configure.log"; exit 1; }
       cmake --build "$dir" -j "$(nproc)" --target "${ci_binaries[@]}" jamkit_fuzz_replay
       labels=(-L "^($(IFS='|'; echo "${ci_binaries[*]}")|fuzz_replay)\$") ;;

@@ -10,19 +10,29 @@ set(JAMKIT_TEST_DEFS
   JAMKIT_BINARY="$<TARGET_FILE:jamkit>"
   JAMKIT_PYTHON="${JAMKIT_PYTHON}")
 
-# NO_CLI: the binary's tests never run the jamkit command, which it then does not wait for (the
-# sanitized CI subset builds it alone: scripts/test.sh).
+# NO_CLI: the binary's tests never run the jamkit command, which it then does not wait for.
+# JAMKIT_TESTS_WITHOUT_CLI (the sanitized CI subset, scripts/test.sh): no binary waits for the
+# command and only tests not tagged [cli] are registered (of a binary with CI_SPEC, only those
+# that spec selects), so a binary can be built and run without the command.
+set(JAMKIT_TEST_SPEC "~[slow]")
+if(JAMKIT_TESTS_WITHOUT_CLI)
+  set(JAMKIT_TEST_SPEC "~[slow]~[cli]")
+endif()
 function(jamkit_add_tests name)
-  cmake_parse_arguments(T "NO_CLI" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "NO_CLI" "CI_SPEC" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE Catch2::Catch2WithMain jamkit_warnings ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ${JAMKIT_TEST_DEFS})
-  if(NOT T_NO_CLI)
+  if(NOT T_NO_CLI AND NOT JAMKIT_TESTS_WITHOUT_CLI)
     add_dependencies(${name} jamkit)
   endif()
   # Labelled with the binary's name: scripts/test.sh selects the sanitized CI subset so.
-  catch_discover_tests(${name} TEST_SPEC "~[slow]" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  set(spec "${JAMKIT_TEST_SPEC}")
+  if(JAMKIT_TESTS_WITHOUT_CLI AND T_CI_SPEC)
+    set(spec "${T_CI_SPEC}")
+  endif()
+  catch_discover_tests(${name} TEST_SPEC "${spec}" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     PROPERTIES TIMEOUT 600 LABELS ${name})
 endfunction()
 
@@ -68,9 +78,17 @@ target_compile_definitions(jamkit_report_tests PRIVATE JAMKIT_BUILD_DIR="${CMAKE
 
 jamkit_add_tests(jamkit_engine_tests
   SOURCES engine/test_contact_laws.cpp engine/test_properties.cpp engine/test_protocol.cpp
-    engine/test_generate_cli.cpp engine/test_modes.cpp engine/test_hard_cases.cpp engine/test_engine_safety.cpp
+    engine/test_generate_cli.cpp engine/test_modes.cpp
     engine/test_file_safety_cli.cpp engine/test_law_properties.cpp
   LIBS jamkit::engine OpenMP::OpenMP_CXX)
+
+# The engine's hard cases (blow-ups, NaN positions, the neighbour list, timestep limits, the
+# (kn, damping, dt, friction) grid) in a binary of their own: the sanitized CI subset builds
+# only this one of the engine's and runs its cases tagged [hard-case] (scripts/test.sh).
+jamkit_add_tests(jamkit_engine_safety_tests
+  SOURCES engine/test_hard_cases.cpp engine/test_engine_safety.cpp
+  LIBS jamkit::engine OpenMP::OpenMP_CXX
+  CI_SPEC "[hard-case]~[cli]~[slow]")
 
 jamkit_add_tests(jamkit_apps_tests
   SOURCES apps/test_study_ensemble.cpp apps/test_study_cli.cpp

@@ -106,7 +106,7 @@ states_per_decade = 2
 
 }  // namespace
 
-TEST_CASE("run_md stops at a blow-up and says so instead of integrating NaN", "[engine][unit]") {
+TEST_CASE("run_md stops at a blow-up and says so instead of integrating NaN", "[engine][hard-case][unit]") {
   const core::Packing p = jammed(64, 0.87, 11, 1.0, 1.0);
   const core::ContactParams c = test::contact(core::ContactLaw::linear, 0.0, 0.0, 0.0);
   SECTION("a healthy run completes every step") {
@@ -135,7 +135,7 @@ TEST_CASE("run_md stops at a blow-up and says so instead of integrating NaN", "[
 }
 
 TEST_CASE("velocity Verlet with contact damping: stable 3% under the damped oscillator's limit, divergent 10% above",
-          "[engine][known-answer]") {
+          "[engine][hard-case][known-answer]") {
   // Equal disks, frictionless, linear: stiffness K = kn L and dashpot C = (m/2) gamma L share
   // the contact Laplacian L, so a mode of M^-1 K with eigenvalue W^2 has damping rate
   // gamma W^2 m / (2 kn) and the step is stable iff W^2 dt^2 + 2 Gamma dt < 4 for the fastest.
@@ -170,7 +170,7 @@ TEST_CASE("velocity Verlet with contact damping: stable 3% under the damped osci
 }
 
 TEST_CASE("the fastest modes of jammed packings against one pair's: within the automatic timestep's factors",
-          "[engine][known-answer]") {
+          "[engine][hard-case][known-answer]") {
   // The packing factor of the automatic dt (kNormalModeFactor): the largest eigenvalue of
   // M^-1 K (and of M^-1 C) relative to that of the lightest pair, 2 kn / m_min (2 gamma).
   for (const auto& [rmin, rmax] : {std::pair{0.8, 1.2}, std::pair{1.0, 1.0}}) {
@@ -185,7 +185,7 @@ TEST_CASE("the fastest modes of jammed packings against one pair's: within the a
   }
 }
 
-TEST_CASE("automatic dt: FIRE's largest step under the stability limit for any damping and stiffness", "[engine][unit]") {
+TEST_CASE("automatic dt: FIRE's largest step under the stability limit for any damping and stiffness", "[engine][hard-case][unit]") {
   for (const auto law : {core::ContactLaw::linear, core::ContactLaw::hertz})
     for (double mu : {0.0, 0.5})
       for (double kn : {0.01, 1.0, 1e6})
@@ -249,7 +249,7 @@ TEST_CASE("strong damping and soft contacts: the run completes (was heap corrupt
   }
 }
 
-TEST_CASE("a blow-up stops the relaxation at once with \"blown_up\"", "[engine][unit]") {
+TEST_CASE("a blow-up stops the relaxation at once with \"blown_up\"", "[engine][hard-case][unit]") {
   // dt far above the limit (no validation at this level): before, NaN positions went on into
   // the neighbour list.
   for (double dt : {3.0, 100.0}) {
@@ -264,7 +264,7 @@ TEST_CASE("a blow-up stops the relaxation at once with \"blown_up\"", "[engine][
   }
 }
 
-TEST_CASE("NaN and huge positions never index out of bounds in the neighbour list", "[engine][unit]") {
+TEST_CASE("NaN and huge positions never index out of bounds in the neighbour list", "[engine][hard-case][unit]") {
   core::Packing p = test::overlapping_packing(400, 0.8, 9);
   p.x[3] = kNaN;
   p.y[7] = kNaN;
@@ -485,7 +485,7 @@ TEST_CASE("protocol guards: a box compressed below the nearest-image rule and re
 }
 
 TEST_CASE("property: across (kn, damping, dt, friction) the engine ends every run as documented, in a bounded budget",
-          "[engine][property]") {
+          "[engine][hard-case][property]") {
   // Small N, two states, a step cap per relaxation: no signal (in-process: a crash fails the
   // suite), no hang (bounded relaxations and MD steps, not a clock), and one of the documented
   // outcomes: refused (InputError naming protocol.dt: exit 2), completed with every stored state

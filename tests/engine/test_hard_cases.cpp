@@ -53,7 +53,7 @@ void check_contacts(const core::Packing& q, core::ContactLaw law) {
 
 }  // namespace
 
-TEST_CASE("strong polydispersity: neighbour lists find every contact of an all-pairs search", "[engine][property]") {
+TEST_CASE("strong polydispersity: neighbour lists find every contact of an all-pairs search", "[engine][hard-case][property]") {
   // Radii spread over a factor 20 (cells sized by the largest disk hold many small ones), in a
   // box with a grid of cells (N = 400) and in a box too small for one (N = 12: all pairs).
   const auto law = GENERATE(core::ContactLaw::linear, core::ContactLaw::hertz);
@@ -145,7 +145,7 @@ Balance balance(const core::Packing& p, double mu) {
 }
 }  // namespace
 
-TEST_CASE("very large friction and kt/kn = 1: relaxation balances forces and torques", "[engine][property]") {
+TEST_CASE("very large friction and kt/kn = 1: relaxation balances forces and torques", "[engine][hard-case][property]") {
   // mu = 1e6: no contact can slide. A packing well above jamming relaxes to a state whose
   // stored forces balance (recomputed here) with friction carrying load far below the limit.
   const auto method = GENERATE(core::Relaxer::fire, core::Relaxer::damped);
@@ -210,7 +210,7 @@ states_per_decade = 2
 
 }  // namespace
 
-TEST_CASE("very large friction through the protocol", "[engine][protocol]") {
+TEST_CASE("very large friction through the protocol", "[engine][hard-case][protocol]") {
   // mu = 1e6: no contact slides (0.7 s, 49k MD steps at kt/kn = 0.5).
   check_protocol("friction = 1e6", 1e6);
 }
@@ -220,7 +220,7 @@ TEST_CASE("kt/kn = 1 through the protocol with a stable timestep", "[engine][pro
   check_protocol("friction = 0.5\nkt_over_kn = 1.0", 0.5, "dt = 0.1");
 }
 
-TEST_CASE("kt/kn = 1 through the protocol with the automatic timestep", "[engine][protocol]") {
+TEST_CASE("kt/kn = 1 through the protocol with the automatic timestep", "[engine][hard-case][protocol]") {
   // With k_max = kn max(1, kt/kn) this case took 27.7 M MD steps (322 s) and stored its 3 states
   // at max_relax_steps with residual 2e-2: a disk's rotation is stiffer than its translation
   // (I = m r^2 / 2; the ring mode of test_modes.cpp has W^2 = 8 kt / m against 4 kt / m for
