@@ -52,6 +52,7 @@ jamkit_add_tests(jamkit_network_tests
     network/test_stress.cpp
     network/test_clusters.cpp
     network/pebble_reference.cpp
+    network/generic_framework.cpp
     network/test_scaling.cpp
   LIBS jamkit::network jamkit::cli_support)
 

@@ -328,7 +328,12 @@ bool PebbleGame::add_bond(std::int32_t a, std::int32_t b, std::int32_t gx, std::
   const Gain g{gx, gy};
   const auto bond = static_cast<std::int32_t>(bond_a_.size());
   bond_a_.push_back(a), bond_b_.push_back(b), bond_gain_.push_back(g), bond_edge_.push_back(-1);
-  if (a == b) return false;  // a bond to the vertex's own image constrains nothing on the torus
+  // bnext_ is indexed by 2 bond + side: a bond to the vertex's own image keeps its two slots
+  // (unlinked), or every later bond's slots would point at the wrong bonds.
+  if (a == b) {  // it constrains nothing on the torus
+    bnext_.push_back(-1), bnext_.push_back(-1);
+    return false;
+  }
   const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
   bnext_.push_back(bhead_[ua]), bhead_[ua] = 2 * bond;
   bnext_.push_back(bhead_[ub]), bhead_[ub] = 2 * bond + 1;
@@ -517,18 +522,110 @@ int PebbleGame::probe(std::int32_t y, bool periodic_rule) {
   return 0;
 }
 
+// Potentials of the vertices `set` (a failed probe's reach, no member among them) that make
+// every edge of the pebble graph among them and the cluster's members agree with the members'
+// potentials cpot_ (docs/rigidity.md). The members are closed (their out-edges stay among them)
+// and so is set plus the members, so the edges to check are the out-edges of set. False when
+// some cycle through them has a non-zero shift: the tight set winds. On success cpot_ holds the
+// potentials of set.
+bool PebbleGame::place(const std::vector<std::int32_t>& set) {
+  const auto k = static_cast<std::size_t>(k_);
+  const std::size_t m = set.size();
+  if (local_.size() != vis_.size()) local_.assign(vis_.size(), -1);
+  for (std::size_t q = 0; q < m; ++q) local_[static_cast<std::size_t>(set[q])] = static_cast<std::int32_t>(q);
+  // Undirected adjacency among set (an edge x -> h with h in set in both lists); edges to members
+  // are the anchors.
+  std::vector<std::int32_t>& first = pstart_;
+  first.assign(m + 1, 0);
+  for (std::int32_t x : set) {
+    const auto ux = static_cast<std::size_t>(x);
+    for (std::size_t s = 0; s < k - peb_[ux]; ++s) {
+      const std::int32_t lh = local_[static_cast<std::size_t>(head_[static_cast<std::size_t>(out_[ux * k + s])])];
+      if (lh < 0) continue;
+      ++first[static_cast<std::size_t>(local_[ux]) + 1];
+      ++first[static_cast<std::size_t>(lh) + 1];
+    }
+  }
+  for (std::size_t q = 0; q < m; ++q) first[q + 1] += first[q];
+  pnb_.resize(static_cast<std::size_t>(first[m]));
+  png_.resize(pnb_.size());
+  pfill_.assign(first.begin(), first.end() - 1);
+  for (std::int32_t x : set) {
+    const auto ux = static_cast<std::size_t>(x);
+    for (std::size_t s = 0; s < k - peb_[ux]; ++s) {
+      const auto e = static_cast<std::size_t>(out_[ux * k + s]);
+      const std::int32_t lx = local_[ux], lh = local_[static_cast<std::size_t>(head_[e])];
+      if (lh < 0) continue;
+      const Gain g = gain_[e];
+      const auto fx = static_cast<std::size_t>(pfill_[static_cast<std::size_t>(lx)]++);
+      pnb_[fx] = lh, png_[fx] = g;
+      const auto fh = static_cast<std::size_t>(pfill_[static_cast<std::size_t>(lh)]++);
+      pnb_[fh] = lx, png_[fh] = Gain{-g[0], -g[1]};
+    }
+  }
+  // Potentials within set from set[0] (the reach of one vertex is connected through its edges),
+  // then the one shift that the edges to the members must all give.
+  std::vector<char>& seen = pseen_;
+  seen.assign(m, 0);
+  bool ok = true;
+  bfs_.assign(1, 0);
+  seen[0] = 1;
+  pot_[static_cast<std::size_t>(set[0])] = Gain{0, 0};
+  for (std::size_t h = 0; h < bfs_.size() && ok; ++h) {
+    const auto lx = static_cast<std::size_t>(bfs_[h]);
+    const Gain px = pot_[static_cast<std::size_t>(set[lx])];
+    for (auto q = static_cast<std::size_t>(first[lx]); q < static_cast<std::size_t>(first[lx + 1]); ++q) {
+      const auto ly = static_cast<std::size_t>(pnb_[q]);
+      const Gain want{px[0] + png_[q][0], px[1] + png_[q][1]};
+      Gain& py = pot_[static_cast<std::size_t>(set[ly])];
+      if (!seen[ly]) {
+        seen[ly] = 1, py = want;
+        bfs_.push_back(static_cast<std::int32_t>(ly));
+      } else if (py != want) {
+        ok = false;
+        break;
+      }
+    }
+  }
+  ok = ok && bfs_.size() == m;
+  bool anchored = false;
+  Gain shift{0, 0};
+  for (std::size_t q = 0; q < m && ok; ++q) {
+    const auto ux = static_cast<std::size_t>(set[q]);
+    for (std::size_t s = 0; s < k - peb_[ux] && ok; ++s) {
+      const auto e = static_cast<std::size_t>(out_[ux * k + s]);
+      const auto uh = static_cast<std::size_t>(head_[e]);
+      if (local_[uh] >= 0) continue;
+      assert(cstat_[uh] == cstamp_ && crigid_[uh] == 1);  // set plus the members is closed
+      // cpot_[h] = pot_[x] + gain + shift
+      const Gain c{cpot_[uh][0] - gain_[e][0] - pot_[ux][0], cpot_[uh][1] - gain_[e][1] - pot_[ux][1]};
+      if (!anchored) anchored = true, shift = c;
+      else if (c != shift) ok = false;
+    }
+  }
+  ok = ok && anchored;
+  if (ok)
+    for (std::int32_t x : set) {
+      const auto ux = static_cast<std::size_t>(x);
+      cpot_[ux] = Gain{pot_[ux][0] + shift[0], pot_[ux][1] + shift[1]};
+    }
+  for (std::int32_t x : set) local_[static_cast<std::size_t>(x)] = -1;
+  return ok;
+}
+
 // One cluster, from bond e0 with its ends' pebbles pinned (docs/rigidity.md): grows over the
 // bonds; a neighbour joins when no free pebble is reachable from it (the pebble graph is not
-// changed: reachability is all that is asked), with the failed search's reach V_w, and with 3
-// pinned only if the cluster plus V_w stays balanced.
-void PebbleGame::flood(std::size_t e0, bool need_balance, const std::vector<std::int64_t>& start,
-                       const std::vector<std::int32_t>& adj, std::vector<std::int64_t>& label, std::int64_t id) {
+// changed: reachability is all that is asked), with the failed search's reach V_w. With 2
+// pinned that is all. With 3 pinned the cluster starts as the smallest tight set R holding the
+// bond's ends (`init`, balanced, potentials in pot_), and V_w joins only if the edges of the
+// pebble graph among V_w and the cluster stay balanced (place): the tight set V_w u R winds
+// around the box otherwise, and keeps one internal motion.
+void PebbleGame::flood(std::size_t e0, bool need_balance, const std::vector<std::int32_t>& init,
+                       const std::vector<std::int64_t>& start, const std::vector<std::int32_t>& adj,
+                       std::vector<std::int64_t>& label, std::int64_t id) {
   const std::int32_t u = bond_a_[e0], v = bond_b_[e0];
   const auto uu = static_cast<std::size_t>(u), uv = static_cast<std::size_t>(v);
   const auto other = [&](std::size_t e, std::int32_t x) { return bond_a_[e] == x ? bond_b_[e] : bond_a_[e]; };
-  const auto gain_from = [&](std::size_t e, std::int32_t x) {
-    return bond_a_[e] == x ? bond_gain_[e] : Gain{-bond_gain_[e][0], -bond_gain_[e][1]};
-  };
   const auto in_members = [&](std::int32_t y) {
     return cstat_[static_cast<std::size_t>(y)] == cstamp_ && crigid_[static_cast<std::size_t>(y)] == 1;
   };
@@ -542,9 +639,10 @@ void PebbleGame::flood(std::size_t e0, bool need_balance, const std::vector<std:
     touch(x);
   };
   members_.clear(), queue_.clear();
-  cpot_[uu] = Gain{0, 0};
-  cpot_[uv] = bond_gain_[e0];
-  mark(u), mark(v);
+  for (std::int32_t x : init) {
+    if (need_balance) cpot_[static_cast<std::size_t>(x)] = pot_[static_cast<std::size_t>(x)];
+    mark(x);
+  }
   for (std::size_t h = 0; h < queue_.size(); ++h) {
     const std::int32_t x = queue_[h];
     for (auto s = start[static_cast<std::size_t>(x)]; s < start[static_cast<std::size_t>(x) + 1]; ++s) {
@@ -565,78 +663,35 @@ void PebbleGame::flood(std::size_t e0, bool need_balance, const std::vector<std:
         cstat_[uy] = cstamp_, crigid_[uy] = 0;  // floppy with respect to (u, v), or periodic rule
         continue;
       }
-      // With 3 pinned, a tight set holding two vertices of a (k,2)-tight component (with the
-      // cluster's) is unbalanced: their edges among them are (docs/rigidity.md). The game's
-      // component edges are virtual, not bonds, so this is checked here, not by the potentials.
-      if (need_balance) {
-        ++ucs_stamp_;
-        bool two = false;
-        const auto meet = [&](std::int32_t z) {
-          const std::int32_t c = uroot_[static_cast<std::size_t>(z)];
-          if (c < 0) return;
-          const auto uc = static_cast<std::size_t>(c);
-          if (ucm_[uc] == cstamp_ || ucs_[uc] == ucs_stamp_) two = true;
-          ucs_[uc] = ucs_stamp_;
-        };
-        meet(y);
-        for (std::int32_t w : visited_)
-          if (!in_members(w)) meet(w);
-        if (two) {
-          ++unbalanced_tight_;
-          cstat_[uy] = cstamp_, crigid_[uy] = 0;
-          continue;
-        }
-      }
       if (!need_balance) {
         mark(y);
         for (std::int32_t w : visited_)
           if (!in_members(w)) mark(w);
         continue;
       }
-      ++vw_stamp_;
-      vw_[uy] = vw_stamp_;
-      for (std::int32_t w : visited_)
-        if (!in_members(w)) vw_[static_cast<std::size_t>(w)] = vw_stamp_;
-      const Gain gx = gain_from(ex, x);
-      cpot_[uy] = Gain{cpot_[static_cast<std::size_t>(x)][0] + gx[0], cpot_[static_cast<std::size_t>(x)][1] + gx[1]};
-      bfs_.assign(1, y);
-      // vw_ == vw_stamp_: in V_w; cstat_ == cstamp_ with crigid_ 2: given a potential (placed).
-      crigid_[uy] = 2, cstat_[uy] = cstamp_;
-      bool joins = true;
-      for (std::size_t q = 0; q < bfs_.size() && joins; ++q) {
-        const std::int32_t z = bfs_[q];
-        const Gain pz = cpot_[static_cast<std::size_t>(z)];
-        for (auto t = start[static_cast<std::size_t>(z)]; t < start[static_cast<std::size_t>(z) + 1]; ++t) {
-          const auto ez = static_cast<std::size_t>(adj[static_cast<std::size_t>(t)]);
-          const std::int32_t w = other(ez, z);
-          const auto uw = static_cast<std::size_t>(w);
-          const Gain gz = gain_from(ez, z);
-          const Gain want{pz[0] + gz[0], pz[1] + gz[1]};
-          const bool placed_w = cstat_[uw] == cstamp_ && crigid_[uw] != 0;  // member or placed
-          if (placed_w) {
-            if (cpot_[uw] != want) {
-              joins = false;
-              break;
-            }
-          } else if (vw_[uw] == vw_stamp_ && w != y) {
-            cpot_[uw] = want;
-            cstat_[uw] = cstamp_, crigid_[uw] = 2;
-            bfs_.push_back(w);
-          }
-        }
-      }
-      // Placed vertices: members when the set joins, unclassified otherwise (y excluded).
-      for (std::int32_t z : bfs_) {
-        const auto uz = static_cast<std::size_t>(z);
-        if (joins) crigid_[uz] = 1;
-        else cstat_[uz] = 0, crigid_[uz] = 0;
-      }
-      if (!joins) {  // the tight set with w winds around the box: w is not rigid with (u, v)
+      // With 3 pinned, a tight set holding two vertices of a (k,2)-tight component (with the
+      // cluster's) is unbalanced: the component's edges among them are (docs/rigidity.md). A
+      // shortcut of the check below, which sees the same in the component's star edges.
+      ++ucs_stamp_;
+      bool two = false;
+      const auto meet = [&](std::int32_t z) {
+        const std::int32_t c = uroot_[static_cast<std::size_t>(z)];
+        if (c < 0) return;
+        const auto uc = static_cast<std::size_t>(c);
+        if (ucm_[uc] == cstamp_ || ucs_[uc] == ucs_stamp_) two = true;
+        ucs_[uc] = ucs_stamp_;
+      };
+      meet(y);
+      for (std::int32_t w : visited_) meet(w);
+      // V_w: y and the vertices its probe reached (none of them a member: members are skipped).
+      reach_.assign(1, y);
+      reach_.insert(reach_.end(), visited_.begin(), visited_.end());
+      if (two || !place(reach_)) {  // the tight set with w winds around the box: w is not rigid with (u, v)
         ++unbalanced_tight_;
         cstat_[uy] = cstamp_, crigid_[uy] = 0;
         continue;
       }
-      for (std::int32_t z : bfs_) members_.push_back(z), queue_.push_back(z), touch(z);
+      for (std::int32_t z : reach_) mark(z);
     }
   }
   for (std::int32_t x : members_)
@@ -645,19 +700,16 @@ void PebbleGame::flood(std::size_t e0, bool need_balance, const std::vector<std:
       if (label[e] < 0 && bond_a_[e] != bond_b_[e] && in_members(other(e, x))) label[e] = id;
     }
   label[e0] = id;
-  for (std::int32_t x : members_) {
-    std::int64_t& f = first_of_[static_cast<std::size_t>(x)];
-    if (f < 0 || e0 < static_cast<std::size_t>(f)) f = static_cast<std::int64_t>(e0), id_of_[static_cast<std::size_t>(x)] = id;
-  }
   if (!need_balance && l_ == 3)  // a (k,2)-tight cluster: its vertices, for the periodic rule
     for (std::int32_t x : members_) ucl_[static_cast<std::size_t>(x)] = static_cast<std::int32_t>(id);
   cluster_sizes_.push_back(static_cast<std::int64_t>(members_.size()));
 }
 
-// Rigid clusters (Jacobs & Hendrickson; docs/rigidity.md). Two passes over the bonds: first the
-// clusters with only 2 pebbles on the bond's ends ((k,2)-tight sets: rigid, unbalanced,
-// vertex-disjoint), then the others (3 pinned: the union of the balanced tight sets holding the
-// bond). The periodic rule of the second pass: a balanced tight cluster C shares at most one
+// Rigid clusters (Jacobs & Hendrickson; docs/rigidity.md): two bonds share a cluster when one
+// rigid body holds the ends of both, a property of the bond set (not of the order they were
+// played in). Two passes over the bonds: first the clusters with only 2 pebbles on the bond's
+// ends ((k,2)-tight sets: rigid, unbalanced, vertex-disjoint), then the others (3 pinned: the
+// union of the balanced tight sets holding the bond; none when the smallest one winds). The periodic rule of the second pass: a balanced tight cluster C shares at most one
 // vertex with any (k,2)-tight cluster G (two shared vertices would make C u G (k,2)-tight, and
 // the bond's ends could not hold 3 pebbles), so once C holds a vertex of G the others are out,
 // and a search that meets them (or two vertices of one G) is ended: its start is not in C.
@@ -683,14 +735,10 @@ std::vector<std::int64_t> PebbleGame::clusters() {
   crigid_.assign(n, 0);
   cstamp_ = 0;
   cpot_.assign(n, Gain{0, 0});
-  vw_.assign(n, 0);
-  vw_stamp_ = 0;
   ucm_.assign(n, 0);
   ucs_.assign(n, 0);
   ucs_stamp_ = 0;
   ucl_.assign(n, -1);
-  first_of_.assign(n, -1);
-  id_of_.assign(n, -1);
   std::vector<std::size_t> first_bond;  // lowest bond of each cluster, by id
   std::vector<std::size_t> deferred;
   for (int pass = 0; pass < 2; ++pass) {
@@ -707,10 +755,8 @@ std::vector<std::int64_t> PebbleGame::clusters() {
       if (u == v) continue;  // after the others
 
       ++cstamp_;  // a new cluster: nothing blocks the searches until its vertices are marked
-      // One pebble more than pinned on u and v: no tight set holds both, the cluster is their
-      // own bonds. Otherwise the reach of u and v holds no free pebble, so searches may stop at
-      // u and v (their out-edges lead nowhere else).
-      if (gather(u, v, l_ + 1)) {
+      // u and v not rigid together: the cluster is the bonds between them.
+      const auto pair_cluster = [&] {
         const auto id = static_cast<std::int64_t>(first_bond.size());
         first_bond.push_back(e0);
         for (auto s = start[static_cast<std::size_t>(u)]; s < start[static_cast<std::size_t>(u) + 1]; ++s) {
@@ -719,10 +765,12 @@ std::vector<std::int64_t> PebbleGame::clusters() {
         }
         label[e0] = id;
         cluster_sizes_.push_back(2);
-        for (std::int32_t x : {u, v}) {
-          std::int64_t& f = first_of_[static_cast<std::size_t>(x)];
-          if (f < 0 || e0 < static_cast<std::size_t>(f)) f = static_cast<std::int64_t>(e0), id_of_[static_cast<std::size_t>(x)] = id;
-        }
+      };
+      // One pebble more than pinned on u and v: no tight set holds both, the cluster is their
+      // own bonds. Otherwise the reach of u and v holds no free pebble, so searches may stop at
+      // u and v (their out-edges lead nowhere else).
+      if (gather(u, v, l_ + 1)) {
+        pair_cluster();
         continue;
       }
       const bool need_balance = l_ == 3 && peb_[static_cast<std::size_t>(u)] + peb_[static_cast<std::size_t>(v)] >= 3;
@@ -730,24 +778,35 @@ std::vector<std::int64_t> PebbleGame::clusters() {
         deferred.push_back(e0);
         continue;
       }
+      reach_.assign({u, v});
+      if (need_balance) {
+        // The reach of u and v is the smallest tight set R holding both. When it winds around
+        // the box (or disagrees with the bond's shift) it keeps one internal motion: u and v are
+        // not rigid together (k = 3: a disk's rotation is not fixed by 1 or 2 bonds; k = 2 it
+        // cannot happen, the bond alone is tight), and no tight set holding both is balanced
+        // (docs/rigidity.md).
+        reach_.insert(reach_.end(), visited_.begin(), visited_.end());
+        const bool ok = balanced(reach_, u) &&
+                        Gain{pot_[static_cast<std::size_t>(v)][0] - pot_[static_cast<std::size_t>(u)][0],
+                             pot_[static_cast<std::size_t>(v)][1] - pot_[static_cast<std::size_t>(u)][1]} == bond_gain_[e0];
+        if (!ok) {
+          ++unbalanced_tight_;
+          pair_cluster();
+          continue;
+        }
+      }
       const auto id = static_cast<std::int64_t>(first_bond.size());
       first_bond.push_back(e0);
-      flood(e0, need_balance, start, adj, label, id);
+      init_ = reach_;
+      flood(e0, need_balance, init_, start, adj, label, id);
     }
   }
-  // A bond to a vertex's own image constrains nothing: it goes to the cluster with the lowest
-  // first bond below it among those holding the vertex, or alone (as when the clusters are
-  // grown in bond order).
+  // A bond to a vertex's own image constrains nothing: a cluster of its own (one particle).
   for (std::size_t e = 0; e < nb; ++e) {
     if (bond_a_[e] != bond_b_[e]) continue;
-    const auto x = static_cast<std::size_t>(bond_a_[e]);
-    if (first_of_[x] >= 0 && static_cast<std::size_t>(first_of_[x]) < e) {
-      label[e] = id_of_[x];
-    } else {
-      label[e] = static_cast<std::int64_t>(first_bond.size());
-      first_bond.push_back(e);
-      cluster_sizes_.push_back(1);
-    }
+    label[e] = static_cast<std::int64_t>(first_bond.size());
+    first_bond.push_back(e);
+    cluster_sizes_.push_back(1);
   }
   // Particles of each cluster: the distinct ends of its bonds (a vertex found rigid with a
   // cluster whose bonds all lie in other clusters is not counted: it happens on the periodic
@@ -779,7 +838,7 @@ std::vector<std::int64_t> PebbleGame::clusters() {
   }
   for (auto& id : label) id = rename[static_cast<std::size_t>(id)];
   cluster_sizes_ = std::move(sizes);
-  cstat_.clear(), crigid_.clear(), ucl_.clear(), ucm_.clear(), ucs_.clear(), first_of_.clear(), id_of_.clear();
+  cstat_.clear(), crigid_.clear(), ucl_.clear(), ucm_.clear(), ucs_.clear();
   return label;
 }
 

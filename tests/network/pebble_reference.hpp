@@ -1,8 +1,11 @@
 // The pebble game and rigid-cluster decomposition as first written (commit 8673eb5 of
 // network/src/clusters.cpp), kept as a test-only reference (verbatim but for one fix of the
 // cluster decomposition, marked in pebble_reference.cpp): the optimized
-// network::PebbleGame must give the same independent bonds and the same clusters (same labels)
-// on every network (tests/network/test_clusters.cpp, "[property]"). Not for production use: its
+// network::PebbleGame must give the same independent bonds on every network, and the same
+// clusters (same labels) off the torus (tests/network/test_clusters.cpp, "[property]"). On the
+// torus its clusters can join bodies that are not rigid together (a bond's smallest tight set
+// that winds is not looked at; docs/rigidity.md, *What was wrong before*): there the tests
+// compare with tests/network/generic_framework.hpp instead. Not for production use: its
 // cluster decomposition costs about N per cluster (docs/benchmarks.md, "Pebble game").
 #pragma once
 

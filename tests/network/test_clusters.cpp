@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <set>
 
@@ -12,6 +13,7 @@
 #include "jamkit/core/run_store.hpp"
 #include "jamkit/network/clusters.hpp"
 #include "jamkit/network/rigidity.hpp"
+#include "network/generic_framework.hpp"
 #include "network/packings.hpp"
 #include "network/pebble_reference.hpp"
 #include "network/rigidity_packings.hpp"
@@ -37,6 +39,33 @@ std::set<std::set<int>> clusters_of(PebbleGame& g, const std::vector<Bond>& bond
   std::set<std::set<int>> out;
   for (auto& [id, s] : by) out.insert(s);
   return out;
+}
+
+std::vector<test::GainBond> gain_bonds(const std::vector<Bond>& bonds) {
+  std::vector<test::GainBond> out;
+  for (const Bond& b : bonds) out.push_back({b.a, b.b, b.gx, b.gy});
+  return out;
+}
+
+// A partition of the bonds as sets of bond indices, from labels (bonds labelled -1 left out).
+std::set<std::set<int>> partition(const std::vector<std::int64_t>& label) {
+  std::map<std::int64_t, std::set<int>> by;
+  for (std::size_t e = 0; e < label.size(); ++e)
+    if (label[e] >= 0) by[label[e]].insert(static_cast<int>(e));
+  std::set<std::set<int>> out;
+  for (auto& [id, s] : by) out.insert(s);
+  return out;
+}
+
+// The clusters of the bonds played in `order` (a permutation), as sets of indices into `bonds`;
+// bonds to a vertex's own image left out (the ground truth has no cluster for them).
+std::set<std::set<int>> clusters_in_order(PebbleGame& g, const std::vector<Bond>& bonds, const std::vector<std::size_t>& order) {
+  for (std::size_t q : order) g.add_bond(bonds[q].a, bonds[q].b, bonds[q].gx, bonds[q].gy);
+  const auto played = g.clusters();
+  std::vector<std::int64_t> label(bonds.size(), -1);
+  for (std::size_t q = 0; q < order.size(); ++q)
+    if (bonds[order[q]].a != bonds[order[q]].b) label[order[q]] = played[q];
+  return partition(label);
 }
 
 std::set<std::set<int>> singletons(int n) {
@@ -223,6 +252,101 @@ TEST_CASE("pebble game: (k,2)-tight components merge, and bonds inside them are 
   }
 }
 
+TEST_CASE("generic framework (the tests' ground truth): ranks and rigid bodies of known frameworks", "[unit][known-answer]") {
+  // tests/network/generic_framework.hpp: the rank and the motions of a generic realization,
+  // exact modulo a prime, no pebbles. Known answers first, so that it can judge the game.
+  using test::GenericFramework;
+  SECTION("joints (k = 2)") {
+    const GenericFramework tri(3, 2, 3, {{0, 1}, {1, 2}, {0, 2}}, 1);
+    CHECK(tri.rank() == 3);
+    CHECK(tri.motions() == 3);
+    CHECK(partition(tri.clusters()) == std::set<std::set<int>>{{0, 1, 2}});
+    const GenericFramework square(4, 2, 3, {{0, 1}, {1, 2}, {2, 3}, {3, 0}}, 1);
+    CHECK(square.rank() == 4);
+    CHECK(!square.rigid(0, 2, 0, 0));
+    CHECK(partition(square.clusters()) == singletons(4));
+    const GenericFramework braced(4, 2, 3, {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {0, 2}}, 1);
+    CHECK(braced.rank() == 5);
+    CHECK(braced.rigid(1, 3, 0, 0));
+    CHECK(!braced.rigid(1, 3, 1, 0));  // balanced: only the image it was built with
+    // A triangle through the boundary keeps one internal motion (3 clusters); two bonds to two
+    // images are rigid, and then every image of the pair is (rotation forbidden).
+    const GenericFramework winding(3, 2, 3, {{0, 1}, {1, 2}, {2, 0, 1, 0}}, 1);
+    CHECK(winding.rank() == 3);
+    CHECK(winding.motions() == 3);
+    CHECK(partition(winding.clusters()) == singletons(3));
+    const GenericFramework two_images(2, 2, 3, {{0, 1, 0, 0}, {0, 1, 1, 0}}, 1);
+    CHECK(two_images.rank() == 2);
+    CHECK(two_images.rigid(0, 1, 2, -1));
+    CHECK(partition(two_images.clusters()) == std::set<std::set<int>>{{0, 1}});
+    // A bond to the vertex's own image is left out.
+    CHECK(GenericFramework(1, 2, 3, {{0, 0, 1, 0}}, 1).rank() == 0);
+  }
+  SECTION("bodies (k = 3)") {
+    const std::vector<test::GainBond> tri{{0, 1}, {0, 1}, {1, 2}, {1, 2}, {0, 2}, {0, 2}};
+    const GenericFramework henkes(3, 3, 3, tri, 2);
+    CHECK(henkes.rank() == 6);
+    CHECK(partition(henkes.clusters()) == std::set<std::set<int>>{{0, 1, 2, 3, 4, 5}});
+    const GenericFramework strained(3, 3, 2, tri, 2);  // a common rotation strains every bar
+    CHECK(strained.rank() == 6);
+    CHECK(strained.motions() == 3);
+    CHECK(partition(strained.clusters()).size() == 3);
+    // A double bond is a hinge: the two disks are not one body.
+    const GenericFramework hinge(2, 3, 3, {{0, 1}, {0, 1}}, 2);
+    CHECK(hinge.rank() == 2);
+    CHECK(!hinge.rigid(0, 1, 0, 0));
+    const GenericFramework pinned(2, 3, 3, {{0, 1}, {0, 1}, {0, 1}}, 2);
+    CHECK(pinned.rigid(0, 1, 0, 0));
+    CHECK(!pinned.rigid(0, 1, 1, 0));
+    // Four bonds through two images: rigid, 3 * 2 - 2, every image.
+    const GenericFramework wound(2, 3, 3, {{0, 1}, {0, 1}, {0, 1}, {0, 1, 1, 0}}, 2);
+    CHECK(wound.rank() == 4);
+    CHECK(wound.rigid(0, 1, -3, 2));
+  }
+  SECTION("the periodic triangular lattice: 2N - 2 and 3N - 2") {
+    std::vector<test::GainBond> lattice, doubled;
+    const int n = 6;
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const int up_l = j % 2 == 0 ? i - 1 : i, up_r = j % 2 == 0 ? i : i + 1;
+        for (const auto& q : {std::array<int, 2>{i + 1, j}, std::array<int, 2>{up_l, j + 1}, std::array<int, 2>{up_r, j + 1}}) {
+          const test::GainBond b{j * n + i, (q[1] % n) * n + (q[0] + n) % n, q[0] < 0 ? -1 : q[0] >= n ? 1 : 0, q[1] >= n ? 1 : 0};
+          lattice.push_back(b), doubled.push_back(b), doubled.push_back(b);
+        }
+      }
+    CHECK(GenericFramework(n * n, 2, 3, lattice, 3).rank() == 2 * n * n - 2);
+    CHECK(GenericFramework(n * n, 3, 3, doubled, 3).rank() == 3 * n * n - 2);
+  }
+}
+
+TEST_CASE("pebble game: a balanced frictional triangle hinged to a winding pair is three clusters in every order", "[unit][known-answer]") {
+  // Disks 0 and 1: three bonds and a fourth through the boundary, rigid on the torus (3 * 2 - 2,
+  // unbalanced). Disks 2, 3, 4: a triangle of non-sliding contacts (3 * 3 - 3, balanced, rigid).
+  // A double bond 0-2 is a hinge between them: 2 + 3 - 2 = 3 free pebbles on the seven bonds' 5
+  // disks, and 3 can be held on 0 and 2, but the smallest tight set holding them (all 5 disks)
+  // winds around the box: it keeps the hinge's motion, 0 and 2 are not one body. The game
+  // before the fix grew a cluster from the hinge as if 0 and 2 were rigid together and took the
+  // triangle into it, in 8 of these 24 orders.
+  const std::vector<Bond> bonds{{0, 2}, {0, 2}, {0, 1}, {0, 1}, {0, 1}, {0, 1, 1, 0},
+                                {2, 3}, {2, 3}, {3, 4}, {3, 4}, {2, 4}, {2, 4}};
+  const std::set<std::set<int>> expected{{0, 1}, {2, 3, 4, 5}, {6, 7, 8, 9, 10, 11}};
+  const test::GenericFramework truth(5, 3, 3, gain_bonds(bonds), 4);
+  CHECK(truth.rank() == 12);
+  CHECK(!truth.rigid(0, 2, 0, 0));
+  CHECK(partition(truth.clusters()) == expected);
+  for (std::size_t rot = 0; rot < bonds.size(); ++rot)
+    for (bool rev : {false, true}) {
+      INFO("rotated by " << rot << (rev ? ", reversed" : ""));
+      std::vector<std::size_t> order;
+      for (std::size_t q = 0; q < bonds.size(); ++q) order.push_back((q + rot) % bonds.size());
+      if (rev) std::reverse(order.begin(), order.end());
+      PebbleGame g(5, 3);
+      CHECK(clusters_in_order(g, bonds, order) == expected);
+      CHECK(g.independent_bonds() == 12);
+      CHECK(g.unbalanced_tight_events() >= 1);  // the winding tight set of the hinge
+    }
+}
+
 namespace {
 network::ForceNetwork net_of(const core::Packing& p, double mu) {
   network::NetworkOptions o;
@@ -386,24 +510,33 @@ TEST_CASE("pebble game: the same bonds and clusters as the reference game on ran
           CHECK(fast.free_pebbles() == ref.free_pebbles());
           const auto lf = fast.clusters();
           const auto lr = ref.clusters();
-          CHECK(lf == lr);
+          // The clusters are the generic framework's (tests/network/generic_framework.hpp). The
+          // reference's are too off the torus (the same labels); on it the reference joins
+          // bodies that are not rigid together (its tight sets may wind; see the next test).
+          const test::GenericFramework truth(n, k, trivial, gain_bonds(bonds), seed);
+          CHECK(fast.independent_bonds() == truth.rank());
+          std::vector<std::int64_t> lf_pairs = lf;  // bonds to a disk's own image: no body
+          for (std::size_t e = 0; e < bonds.size(); ++e)
+            if (bonds[e].a == bonds[e].b) lf_pairs[e] = -1;
+          CHECK(partition(lf_pairs) == partition(truth.clusters()));
+          if (!periodic) CHECK(lf == lr);
           // Every component is rigid: the bonds among its vertices lie in one cluster of the
-          // reference (a merge of sets that are not rigid together would split them), and it
-          // holds at most the particles of that cluster.
+          // ground truth (a merge of sets that are not rigid together would split them), and
+          // it holds at most the particles of that cluster.
           std::map<std::int32_t, std::set<std::int64_t>> comp_labels;
           for (std::size_t e = 0; e < bonds.size(); ++e) {
             const std::int32_t ca = fast.tight_component(bonds[e].a);
-            if (ca >= 0 && ca == fast.tight_component(bonds[e].b)) comp_labels[ca].insert(lr[e]);
+            if (bonds[e].a != bonds[e].b && ca >= 0 && ca == fast.tight_component(bonds[e].b)) comp_labels[ca].insert(lf[e]);
           }
           for (const auto& [c, ls] : comp_labels) {
             CHECK(ls.size() == 1);
-            CHECK(fast.tight_component_size(c) <= ref.cluster_sizes()[static_cast<std::size_t>(*ls.begin())]);
+            CHECK(fast.tight_component_size(c) <= fast.cluster_sizes()[static_cast<std::size_t>(*ls.begin())]);
           }
           components += static_cast<int>(comp_labels.size());
           // Particles per cluster: the distinct ends of its bonds.
-          std::vector<std::set<int>> ends(ref.cluster_sizes().size());
-          for (std::size_t e = 0; e < lr.size(); ++e)
-            ends[static_cast<std::size_t>(lr[e])].insert({bonds[e].a, bonds[e].b});
+          std::vector<std::set<int>> ends(fast.cluster_sizes().size());
+          for (std::size_t e = 0; e < lf.size(); ++e)
+            ends[static_cast<std::size_t>(lf[e])].insert({bonds[e].a, bonds[e].b});
           std::vector<std::int64_t> sizes;
           for (const auto& c : ends) sizes.push_back(static_cast<std::int64_t>(c.size()));
           CHECK(fast.cluster_sizes() == sizes);
@@ -425,4 +558,93 @@ TEST_CASE("pebble game: the same bonds and clusters as the reference game on ran
   CHECK(components > 20);
   CHECK(rejections > 100);
   CHECK(moves > 500);
+}
+
+namespace {
+// bench/bench_pebble's periodic triangular lattice (n x n, each edge kept with probability
+// keep; k = 3 a double bond, single with probability `single`), in contact order or shuffled.
+std::vector<Bond> lattice_network(int n, double keep, int k, double single, std::uint64_t seed, bool shuffle) {
+  std::uint64_t s = seed;
+  const auto uniform = [&s] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(s >> 11) * 0x1.0p-53;
+  };
+  std::vector<Bond> list;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int up_l = j % 2 == 0 ? i - 1 : i, up_r = j % 2 == 0 ? i : i + 1;
+      const int nb[3][2] = {{i + 1, j}, {up_l, j + 1}, {up_r, j + 1}};
+      for (const auto& q : nb) {
+        if (uniform() >= keep) continue;
+        const int qi = (q[0] + n) % n, qj = q[1] % n;
+        const int gx = q[0] < 0 ? -1 : q[0] >= n ? 1 : 0, gy = q[1] >= n ? 1 : 0;
+        const int copies = k == 3 && uniform() >= single ? 2 : 1;
+        for (int c = 0; c < copies; ++c) list.push_back({j * n + i, qj * n + qi, gx, gy});
+      }
+    }
+  if (shuffle)
+    for (std::size_t q = list.size(); q > 1; --q) std::swap(list[q - 1], list[static_cast<std::size_t>(uniform() * static_cast<double>(q))]);
+  return list;
+}
+
+// Plays `bonds` in their order and in `shuffles` seeded random orders: each time the
+// independent bonds are the generic rank and the clusters the generic framework's, bond by bond
+// (as partitions: ids follow the order). Returns the number of winding tight sets met.
+std::int64_t check_every_order(int n, int k, int trivial, const std::vector<Bond>& bonds, int shuffles, std::uint64_t seed) {
+  const test::GenericFramework truth(n, k, trivial, gain_bonds(bonds), seed);
+  const auto expected = partition(truth.clusters());
+  std::vector<std::size_t> order(bonds.size());
+  for (std::size_t q = 0; q < order.size(); ++q) order[q] = q;
+  std::uint64_t s = seed * 0xD1B54A32D192ED03ull + 5;
+  std::int64_t winding = 0;
+  for (int t = 0; t <= shuffles; ++t) {
+    INFO("order " << t << " (0: as built)");
+    if (t > 0)
+      for (std::size_t q = order.size(); q > 1; --q) {
+        s = s * 6364136223846793005ull + 1442695040888963407ull;
+        std::swap(order[q - 1], order[static_cast<std::size_t>((s >> 33) % q)]);
+      }
+    PebbleGame g(n, k, trivial);
+    const auto got = clusters_in_order(g, bonds, order);
+    CHECK(g.independent_bonds() == truth.rank());
+    CHECK(got == expected);
+    winding += g.unbalanced_tight_events();
+  }
+  return winding;
+}
+}  // namespace
+
+TEST_CASE("pebble game: the clusters are the generic framework's, in every order of the bonds", "[property]") {
+  // The ground truth (tests/network/generic_framework.hpp) decides rigidity from the motions
+  // of a generic realization, with no pebbles: bonds are in one cluster when every motion moves
+  // their ends as one rigid body (k = 3: a body holding both; k = 2: holding the four lifted
+  // ends). The partition must not depend on the order the game played the bonds in; the game
+  // before the fix gave other frictional clusters on the torus in some orders (a pair of disks
+  // hinged to a winding set taken as rigid: see the previous unit test), and lost track of
+  // bonds after a bond to a disk's own image (a wrong rank in some orders).
+  int networks = 0;
+  std::int64_t winding = 0;
+  for (int k : {2, 3})
+    for (int trivial : {3, 2})
+      for (bool periodic : {true, false})
+        for (int n : {10, 20, 40, 80})
+          for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+            if (k == 2 && trivial == 2) continue;
+            const double r = std::sqrt((k == 2 ? 4.6 : 3.9) / (3.14159 * n * 0.8)) * (0.9 + 0.05 * static_cast<double>(seed % 5));
+            const auto bonds = random_network(n, r, 0.8, k, 0.15, periodic, static_cast<int>(seed % 3) * 3, seed + 100);
+            INFO("k " << k << " trivial " << trivial << " periodic " << periodic << " seed " << seed << " n " << n
+                      << " bonds " << bonds.size());
+            winding += check_every_order(n, k, trivial, bonds, 5, seed);
+            ++networks;
+          }
+  CHECK(networks == 96);
+  // The bench's lattices, small enough for the ground truth (n = 8, seed 28: the smallest on
+  // which the game before the fix gave other clusters in contact order than shuffled).
+  for (std::uint64_t seed : {28u, 2u, 13u})
+    for (int n : {8, 12, 16}) {
+      INFO("lattice n " << n << " seed " << seed);
+      winding += check_every_order(n * n, 3, 3, lattice_network(n, 0.6, 3, 0.1, seed, false), 2, seed);
+      if (n < 16) winding += check_every_order(n * n, 2, 3, lattice_network(n, 0.7, 2, 0.0, seed, false), 1, seed);
+    }
+  CHECK(winding > 100);  // tight sets that wind around the box were met (the periodic rule)
 }

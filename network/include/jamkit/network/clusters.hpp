@@ -40,7 +40,9 @@ class PebbleGame {
   bool add_bond(std::int32_t a, std::int32_t b, std::int32_t gx = 0, std::int32_t gy = 0);
 
   // Rigid clusters of the bonds added so far (bond index in order of add_bond). Each bond is in
-  // exactly one cluster; two clusters share at most one vertex. Call after all bonds are added.
+  // exactly one cluster; two clusters share at most one vertex. The partition does not depend
+  // on the order of the bonds (ids do: they follow each cluster's lowest bond); a bond to a
+  // vertex's own image is a cluster of its own. Call after all bonds are added.
   std::vector<std::int64_t> clusters();
   // Particles (vertices) of each cluster of the last clusters() call, by cluster id.
   const std::vector<std::int64_t>& cluster_sizes() const { return cluster_sizes_; }
@@ -50,7 +52,8 @@ class PebbleGame {
   std::int64_t redundant_bonds() const { return static_cast<std::int64_t>(bond_a_.size()) - independent_; }
   std::int64_t free_pebbles() const;  // k |V| - independent bonds
   // Tight sets met while growing a cluster that wind around the box together with it (so keep
-  // one internal motion and stay out of it; docs/rigidity.md).
+  // one internal motion and stay out of it), or that hold a bond's ends with 3 pebbles on them
+  // and wind (the two ends are then not rigid together; docs/rigidity.md).
   std::int64_t unbalanced_tight_events() const { return unbalanced_tight_; }
   std::int64_t pebble_searches() const { return searches_; }
   std::int64_t search_steps() const { return steps_; }
@@ -85,8 +88,12 @@ class PebbleGame {
   // pinned ends and the members blocking? 1 yes, 0 no (visited_ = the reach), 2 excluded by
   // the periodic rule (ucl_, clusters.cpp).
   int probe(std::int32_t y, bool periodic_rule);
-  void flood(std::size_t e0, bool need_balance, const std::vector<std::int64_t>& start,
-             const std::vector<std::int32_t>& adj, std::vector<std::int64_t>& label, std::int64_t id);
+  // clusters(): can the vertices `set` (a failed probe's reach) be given potentials that agree
+  // with the cluster's (cpot_) on every edge of the pebble graph among them? (clusters.cpp)
+  bool place(const std::vector<std::int32_t>& set);
+  void flood(std::size_t e0, bool need_balance, const std::vector<std::int32_t>& init,
+             const std::vector<std::int64_t>& start, const std::vector<std::int32_t>& adj,
+             std::vector<std::int64_t>& label, std::int64_t id);
 
   std::int64_t n_;
   int k_;
@@ -125,9 +132,9 @@ class PebbleGame {
   std::uint32_t rstamp_now_ = 0;
   std::vector<Gain> pot_;                           // potential within the set of balanced()
   std::vector<std::int32_t> local_;                 // scratch index for balanced()
-  // clusters(): cstat_ == cstamp_ classifies a vertex for the current cluster: crigid_ 1 member,
-  // 2 placed (balance check under way), 0 excluded (reaches a free pebble, or its tight set
-  // with the cluster is unbalanced); searches skip members and stop at excluded vertices.
+  // clusters(): cstat_ == cstamp_ classifies a vertex for the current cluster: crigid_ 1 member
+  // (the members are closed in the pebble graph), 0 excluded (reaches a free pebble, or its
+  // tight set with the cluster is unbalanced); searches skip members and stop at excluded ones.
   std::vector<std::uint32_t> cstat_;
   std::vector<char> crigid_;
   std::uint32_t cstamp_ = 0;
@@ -136,11 +143,11 @@ class PebbleGame {
   std::uint32_t useen_stamp_ = 0;
   std::vector<std::uint32_t> ucm_, ucs_;            // per (k,2)-tight component: met by this cluster / this probe
   std::uint32_t ucs_stamp_ = 0;
-  std::vector<std::int64_t> first_of_, id_of_;      // lowest first bond of a cluster holding the vertex, its id
-  std::vector<Gain> cpot_;
-  std::vector<std::uint32_t> vw_;
-  std::uint32_t vw_stamp_ = 0;
-  std::vector<std::int32_t> members_, queue_, bfs_;
+  std::vector<Gain> cpot_;                          // potential of a cluster member
+  std::vector<std::int32_t> members_, queue_, bfs_, reach_, init_;
+  std::vector<std::int32_t> pstart_, pnb_, pfill_;  // scratch of place()
+  std::vector<Gain> png_;
+  std::vector<char> pseen_;
   std::vector<std::int64_t> cluster_sizes_;
   std::int64_t independent_ = 0, unbalanced_tight_ = 0, searches_ = 0, steps_ = 0;
 };
