@@ -13,3 +13,6 @@ target_include_directories(bench_rigidity PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 
 add_executable(bench_pebble bench_pebble.cpp)
 target_link_libraries(bench_pebble PRIVATE jamkit::network jamkit_warnings)
+
+add_executable(bench_pebble_disks bench_pebble_disks.cpp)
+target_link_libraries(bench_pebble_disks PRIVATE jamkit::network jamkit_warnings)

@@ -24,7 +24,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "jamkit/core/random.hpp"
 #include "jamkit/core/timer.hpp"
 
 namespace jamkit::network {
@@ -869,12 +868,37 @@ ClusterReport rigid_clusters(const ForceNetwork& net, const ClusterOptions& opt)
   std::vector<std::size_t> bond_contact;
   bond_contact.reserve(net.contacts.size() * 2);
   // The counts and clusters do not depend on the order of the bonds (a matroid's rank, its
-  // unique rigid components), but the cost does: in contact order a rigid region grows as a
-  // front whose few free pebbles every new bond must fetch across it. A seeded shuffle keeps
-  // pebbles local (3x fewer search steps at N = 1e4, docs/benchmarks.md) and the result fixed.
+  // rigid bodies), but the cost does. Contacts are played in the Z (Morton) order of their
+  // midpoints on a grid of cells about one mean diameter wide (ties by index): a spatially
+  // coherent order keeps the pebbles a bond needs close by (random overlapping disks at
+  // N = 1e5: 3.8x (k = 3) and 2.6x (k = 2) fewer search steps than a shuffle; docs/benchmarks.md,
+  // "Pebble game").
   std::vector<std::size_t> order(net.contacts.begin(), net.contacts.end());
-  core::SplitMix64 rng{0x5eed};
-  for (std::size_t q = order.size(); q > 1; --q) std::swap(order[q - 1], order[rng.bounded(q)]);
+  {
+    double diameter = 0.0;
+    for (double rad : p.radius) diameter += 2.0 * rad;
+    diameter = n > 0 ? diameter / static_cast<double>(n) : 1.0;
+    const auto cells = [&](double l) {
+      return static_cast<std::uint32_t>(std::clamp(std::floor(l / std::max(diameter, 1e-300)), 1.0, 1048576.0));
+    };
+    const std::uint32_t cx = cells(p.box.lx), cy = cells(p.box.ly);
+    const auto spread = [](std::uint64_t v) {  // bits of v at the even positions
+      std::uint64_t out = 0;
+      for (int b = 0; b < 21; ++b) out |= ((v >> b) & 1u) << (2 * b);
+      return out;
+    };
+    std::vector<std::uint64_t> key(p.contacts.size(), 0);
+    for (std::size_t c : order) {
+      const auto& ct = p.contacts[c];
+      const auto i = static_cast<std::size_t>(ct.i), j = static_cast<std::size_t>(ct.j);
+      const core::Vec2 d = p.box.minimum_image(p.x[j] - p.x[i], p.y[j] - p.y[i]);
+      const double mx = core::Box::wrap(p.x[i] + 0.5 * d.x, p.box.lx), my = core::Box::wrap(p.y[i] + 0.5 * d.y, p.box.ly);
+      const auto ix = std::min(cx - 1, static_cast<std::uint32_t>(mx / p.box.lx * cx));
+      const auto iy = std::min(cy - 1, static_cast<std::uint32_t>(my / p.box.ly * cy));
+      key[c] = spread(ix) | spread(iy) << 1;
+    }
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key[a] != key[b] ? key[a] < key[b] : a < b; });
+  }
   for (std::size_t c : order) {
     const auto& ct = p.contacts[c];
     const auto i = static_cast<std::size_t>(ct.i), j = static_cast<std::size_t>(ct.j);

@@ -648,3 +648,50 @@ TEST_CASE("pebble game: the clusters are the generic framework's, in every order
     }
   CHECK(winding > 100);  // tight sets that wind around the box were met (the periodic rule)
 }
+
+TEST_CASE("rigid_clusters: the spatial order of the contacts gives the clusters of a shuffled game", "[property]") {
+  // rigid_clusters plays the contacts in the Z order of their midpoints (a cost choice,
+  // docs/rigidity.md): the clusters, contact by contact, must be those of the same bonds played
+  // in a seeded random order, and the rank the same.
+  int compared = 0;
+  for (std::uint64_t seed : {1u, 2u, 3u})
+    for (double phi : {0.8, 0.9, 1.0})
+      for (double mu : {0.5, 0.0}) {
+        INFO("random packing, seed " << seed << ", phi " << phi << ", mu " << mu);
+        const auto p = test::random_packing(300, seed, phi);
+        const auto net = net_of(p, mu);
+        const auto c = network::rigid_clusters(net, {});
+        const bool frictional = mu > 0.0;
+        std::vector<std::int32_t> vertex(p.size(), -1);
+        std::int32_t nv = 0;
+        for (std::size_t q = 0; q < p.size(); ++q)
+          if (!net.rattlers.is_rattler[q]) vertex[q] = nv++;
+        std::vector<Bond> bonds;
+        std::vector<std::size_t> contact_of;
+        for (std::size_t k : net.contacts) {
+          const auto& ct = p.contacts[k];
+          const double rx = p.x[static_cast<std::size_t>(ct.j)] - p.x[static_cast<std::size_t>(ct.i)];
+          const double ry = p.y[static_cast<std::size_t>(ct.j)] - p.y[static_cast<std::size_t>(ct.i)];
+          const core::Vec2 d = p.box.minimum_image(rx, ry);
+          const Bond b{vertex[static_cast<std::size_t>(ct.i)], vertex[static_cast<std::size_t>(ct.j)],
+                       static_cast<int>(std::lround((d.x - rx) / p.box.lx)), static_cast<int>(std::lround((d.y - ry) / p.box.ly))};
+          for (int copy = 0; copy < (frictional && !net.mobilized[k] ? 2 : 1); ++copy) bonds.push_back(b), contact_of.push_back(k);
+        }
+        std::vector<std::size_t> order(bonds.size());
+        for (std::size_t q = 0; q < order.size(); ++q) order[q] = q;
+        std::uint64_t s = seed + 77;
+        for (std::size_t q = order.size(); q > 1; --q) {
+          s = s * 6364136223846793005ull + 1442695040888963407ull;
+          std::swap(order[q - 1], order[static_cast<std::size_t>((s >> 33) % q)]);
+        }
+        PebbleGame g(nv, frictional ? 3 : 2);
+        const auto played = clusters_in_order(g, bonds, order);
+        CHECK(g.independent_bonds() == c.independent_bonds);
+        // As partitions of the contacts (both bonds of a contact are in one cluster).
+        std::vector<std::int64_t> by_bond(bonds.size());
+        for (std::size_t e = 0; e < bonds.size(); ++e) by_bond[e] = c.contact_cluster[contact_of[e]];
+        CHECK(partition(by_bond) == played);
+        ++compared;
+      }
+  CHECK(compared == 18);
+}
