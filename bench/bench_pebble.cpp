@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "jamkit/network/clusters.hpp"
+#include "pebble_lattice.hpp"
 
 int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 316;
@@ -26,33 +27,14 @@ int main(int argc, char** argv) {
   const int k = argc > 3 ? std::atoi(argv[3]) : 2;
   const double single = argc > 4 ? std::atof(argv[4]) : 0.0;
   const bool shuffle = argc > 6 && std::atoi(argv[6]) != 0;
-  std::uint64_t s = argc > 5 ? std::strtoull(argv[5], nullptr, 10) : 1;
-  const auto uniform = [&s] {
-    s = s * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<double>(s >> 11) * 0x1.0p-53;
-  };
+  const std::uint64_t s = argc > 5 ? std::strtoull(argv[5], nullptr, 10) : 1;
   if (n < 3 || n % 2 || k < 2 || k > 3) {
     std::fprintf(stderr, "bench_pebble: n even >= 4, k = 2 or 3\n");
     return 2;
   }
   const auto t0 = std::chrono::steady_clock::now();
   jamkit::network::PebbleGame game(static_cast<std::int64_t>(n) * n, k);
-  std::vector<std::array<int, 4>> list;
-  // Vertex (i, j) = j n + i; rows alternate the offset, so neighbours depend on the parity of j.
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      const int up_l = j % 2 == 0 ? i - 1 : i, up_r = j % 2 == 0 ? i : i + 1;
-      const int nb[3][2] = {{i + 1, j}, {up_l, j + 1}, {up_r, j + 1}};
-      for (const auto& q : nb) {
-        if (uniform() >= keep) continue;
-        const int qi = (q[0] + n) % n, qj = q[1] % n;
-        const int gx = q[0] < 0 ? -1 : q[0] >= n ? 1 : 0, gy = q[1] >= n ? 1 : 0;
-        const int copies = k == 3 && uniform() >= single ? 2 : 1;
-        for (int c = 0; c < copies; ++c) list.push_back({j * n + i, qj * n + qi, gx, gy});
-      }
-    }
-  if (shuffle)  // Fisher-Yates, seeded
-    for (std::size_t q = list.size(); q > 1; --q) std::swap(list[q - 1], list[static_cast<std::size_t>(uniform() * static_cast<double>(q))]);
+  const std::vector<std::array<int, 4>> list = jamkit::bench::pebble_lattice(n, keep, k, single, s, shuffle);
   const auto t_game = std::chrono::steady_clock::now();
   std::vector<char> independent;
   independent.reserve(list.size());

@@ -17,6 +17,7 @@
 #include "network/packings.hpp"
 #include "network/pebble_reference.hpp"
 #include "network/rigidity_packings.hpp"
+#include "../bench/pebble_lattice.hpp"  // the benchmark lattices (docs/benchmarks.md)
 
 using namespace jamkit;
 using network::PebbleGame;
@@ -564,26 +565,8 @@ namespace {
 // bench/bench_pebble's periodic triangular lattice (n x n, each edge kept with probability
 // keep; k = 3 a double bond, single with probability `single`), in contact order or shuffled.
 std::vector<Bond> lattice_network(int n, double keep, int k, double single, std::uint64_t seed, bool shuffle) {
-  std::uint64_t s = seed;
-  const auto uniform = [&s] {
-    s = s * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<double>(s >> 11) * 0x1.0p-53;
-  };
   std::vector<Bond> list;
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      const int up_l = j % 2 == 0 ? i - 1 : i, up_r = j % 2 == 0 ? i : i + 1;
-      const int nb[3][2] = {{i + 1, j}, {up_l, j + 1}, {up_r, j + 1}};
-      for (const auto& q : nb) {
-        if (uniform() >= keep) continue;
-        const int qi = (q[0] + n) % n, qj = q[1] % n;
-        const int gx = q[0] < 0 ? -1 : q[0] >= n ? 1 : 0, gy = q[1] >= n ? 1 : 0;
-        const int copies = k == 3 && uniform() >= single ? 2 : 1;
-        for (int c = 0; c < copies; ++c) list.push_back({j * n + i, qj * n + qi, gx, gy});
-      }
-    }
-  if (shuffle)
-    for (std::size_t q = list.size(); q > 1; --q) std::swap(list[q - 1], list[static_cast<std::size_t>(uniform() * static_cast<double>(q))]);
+  for (const auto& b : bench::pebble_lattice(n, keep, k, single, seed, shuffle)) list.push_back({b[0], b[1], b[2], b[3]});
   return list;
 }
 
