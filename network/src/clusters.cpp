@@ -189,12 +189,21 @@ bool PebbleGame::balanced(const std::vector<std::int32_t>& set, std::int32_t roo
       ng[static_cast<std::size_t>(fill[static_cast<std::size_t>(ly)] - 1)] = Gain{-g[0], -g[1]};
     }
   }
-  std::vector<char> seen(m, 0);
-  std::vector<std::int32_t> queue{local_[static_cast<std::size_t>(root)]};
-  seen[static_cast<std::size_t>(queue[0])] = 1;
-  pot_[static_cast<std::size_t>(root)] = Gain{0, 0};
-  bool ok = true;
-  for (std::size_t h = 0; h < queue.size() && ok; ++h) {
+  std::vector<char> seen;
+  std::vector<std::int32_t> queue;
+  const bool ok = spread_potentials(set, start, nb, ng, local_[static_cast<std::size_t>(root)], queue, seen);
+  for (std::int32_t x : set) local_[static_cast<std::size_t>(x)] = -1;
+  return ok;
+}
+
+bool PebbleGame::spread_potentials(const std::vector<std::int32_t>& set, const std::vector<std::int32_t>& start,
+                                   const std::vector<std::int32_t>& nb, const std::vector<Gain>& ng,
+                                   std::int32_t from, std::vector<std::int32_t>& queue, std::vector<char>& seen) {
+  seen.assign(set.size(), 0);
+  queue.assign(1, from);
+  seen[static_cast<std::size_t>(from)] = 1;
+  pot_[static_cast<std::size_t>(set[static_cast<std::size_t>(from)])] = Gain{0, 0};
+  for (std::size_t h = 0; h < queue.size(); ++h) {
     const auto lx = static_cast<std::size_t>(queue[h]);
     const Gain px = pot_[static_cast<std::size_t>(set[lx])];
     for (auto q = static_cast<std::size_t>(start[lx]); q < static_cast<std::size_t>(start[lx + 1]); ++q) {
@@ -205,13 +214,11 @@ bool PebbleGame::balanced(const std::vector<std::int32_t>& set, std::int32_t roo
         seen[ly] = 1, py = want;
         queue.push_back(static_cast<std::int32_t>(ly));
       } else if (py != want) {
-        ok = false;
-        break;
+        return false;
       }
     }
   }
-  for (std::int32_t x : set) local_[static_cast<std::size_t>(x)] = -1;
-  return ok;
+  return true;
 }
 
 std::int32_t PebbleGame::find(std::int32_t x) {
@@ -564,28 +571,7 @@ bool PebbleGame::place(const std::vector<std::int32_t>& set) {
   }
   // Potentials within set from set[0] (the reach of one vertex is connected through its edges),
   // then the one shift that the edges to the members must all give.
-  std::vector<char>& seen = pseen_;
-  seen.assign(m, 0);
-  bool ok = true;
-  bfs_.assign(1, 0);
-  seen[0] = 1;
-  pot_[static_cast<std::size_t>(set[0])] = Gain{0, 0};
-  for (std::size_t h = 0; h < bfs_.size() && ok; ++h) {
-    const auto lx = static_cast<std::size_t>(bfs_[h]);
-    const Gain px = pot_[static_cast<std::size_t>(set[lx])];
-    for (auto q = static_cast<std::size_t>(first[lx]); q < static_cast<std::size_t>(first[lx + 1]); ++q) {
-      const auto ly = static_cast<std::size_t>(pnb_[q]);
-      const Gain want{px[0] + png_[q][0], px[1] + png_[q][1]};
-      Gain& py = pot_[static_cast<std::size_t>(set[ly])];
-      if (!seen[ly]) {
-        seen[ly] = 1, py = want;
-        bfs_.push_back(static_cast<std::int32_t>(ly));
-      } else if (py != want) {
-        ok = false;
-        break;
-      }
-    }
-  }
+  bool ok = spread_potentials(set, first, pnb_, png_, 0, bfs_, pseen_);
   ok = ok && bfs_.size() == m;
   bool anchored = false;
   Gain shift{0, 0};

@@ -80,6 +80,12 @@ class PebbleGame {
   // Potentials over vertices marked reach_ (edges of the pebble graph among them); false when
   // some cycle has a non-zero gain. pot_ receives them relative to `root`.
   bool balanced(const std::vector<std::int32_t>& set, std::int32_t root);
+  // Breadth-first potentials over `set` (local index = position in it) along the undirected
+  // adjacency start/nb/ng (CSR, shifts per entry) from local vertex `from` (potential 0), into
+  // pot_; `queue` receives the walk. False at the first entry whose shift disagrees.
+  bool spread_potentials(const std::vector<std::int32_t>& set, const std::vector<std::int32_t>& start,
+                         const std::vector<std::int32_t>& nb, const std::vector<Gain>& ng, std::int32_t from,
+                         std::vector<std::int32_t>& queue, std::vector<char>& seen);
   // Known rigid sets ("blocks", a union-find over vertices with potentials): merge the tight set
   // `set` (potentials pot_ when balanced) with the blocks it overlaps enough (clusters.cpp).
   void new_block(const std::vector<std::int32_t>& set, bool is_balanced);
