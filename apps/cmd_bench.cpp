@@ -1,6 +1,6 @@
 // jamkit bench throughput --lammps-data FILE | --run RUN.h5 [--state k] | --scene S.toml
 //                         [--params data/scenes/throughput.toml] [--steps N] [--threads T]
-//                         [--frictionless] [--tile K]
+//                         [--frictionless] [--tile K] [--pair-kernel auto|simd|scalar]
 // Times N plain MD steps (velocity Verlet + the contact law, as LAMMPS fix nve/sphere with
 // gran/hooke/history) after a short warm-up and prints one JSON object. Contact parameters and
 // dt come from --params (default data/scenes/throughput.toml, the values of the LAMMPS input
@@ -63,6 +63,7 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
     int threads = 0;
     bool frictionless = false;
     int tile = 1;
+    std::string kernel = "auto";
   };
   auto o = std::make_shared<Opts>();
   tp->add_option("--lammps-data", o->lammps_data, "Packing from a LAMMPS data file (atom_style sphere)")
@@ -78,6 +79,9 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
   tp->add_flag("--frictionless", o->frictionless, "Set mu = 0 (no springs, no rotation): the frictionless loop");
   tp->add_option("--tile", o->tile, "Replicate the packing K x K times (periodic images; springs start at 0)")
       ->check(CLI::Range(1, 100));
+  tp->add_option("--pair-kernel", o->kernel,
+                 "Force loop: auto (time both on the first steps, keep the faster), simd or scalar")
+      ->check(CLI::IsMember({"auto", "simd", "scalar"}));
   return [o] {
     const int given = !o->lammps_data.empty() + !o->run.empty() + !o->scene.empty();
     if (given != 1)
@@ -99,7 +103,10 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
     core::ContactParams c = params.contact;
     if (o->frictionless) c.friction = 0.0;
     const int max_threads = engine::set_max_threads(o->threads);
-    engine::Simulation sim(p, c);
+    engine::SimulationOptions so;
+    so.kernel = o->kernel == "simd" ? engine::PairKernel::simd
+                : o->kernel == "scalar" ? engine::PairKernel::scalar : engine::PairKernel::automatic;
+    engine::Simulation sim(p, c, so);
     p = core::Packing{};  // only the simulation's memory from here on
     const double dt = engine::automatic_dt(params, sim.min_mass(), sim.max_radius());
     // a throughput of a blown-up run would be a number of NaN arithmetic: refused (exit 3)
@@ -136,12 +143,12 @@ Runner add_bench(CLI::App& app, const GlobalOptions&) {
         "\"pairs_per_particle\": {:.4f}, \"threads\": {}, \"n_particles\": {}, \"steps\": {}, \"rebuilds\": {}, "
         "\"wall_s\": {:.4f}, \"cpu_s\": {:.4f}, \"ns_per_particle_step_cpu\": {:.3f}, \"law\": \"{}\", \"friction\": {}, \"dt\": {}, \"kn\": {}, \"kt_over_kn\": {}, "
         "\"damping_normal\": {}, \"damping_tangential\": {}, \"engine_bytes_per_particle\": {:.1f}, "
-        "\"max_rss_bytes_per_particle\": {:.1f}, \"tile\": {}, \"timed_steps_by_team\": [{}]}}\n",
+        "\"max_rss_bytes_per_particle\": {:.1f}, \"tile\": {}, \"timed_steps_by_team\": [{}], \"pair_kernel\": \"{}\"}}\n",
         1e9 * r.wall_s / (n * static_cast<double>(r.steps)), nc / n, 2.0 * nc / n,
         static_cast<double>(sim.n_pairs()) / n, max_threads, sim.size(), r.steps, r.rebuilds, r.wall_s,
         cpu_s, 1e9 * cpu_s / (n * static_cast<double>(r.steps) * max_threads),
         core::to_string(c.law), c.friction, dt, c.kn, c.kt_over_kn, c.damping_normal, c.damping_tangential,
-        static_cast<double>(sim.memory_bytes()) / n, max_rss / n, o->tile, team_list);
+        static_cast<double>(sim.memory_bytes()) / n, max_rss / n, o->tile, team_list, sim.pair_kernel());
     return 0;
   };
 }

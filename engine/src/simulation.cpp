@@ -2,6 +2,7 @@
 #include "jamkit/engine/simulation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <numbers>
@@ -74,7 +75,7 @@ void SimulationOptions::validate() const {
 // distance and has its results masked to zero, which also ends its friction history. Built
 // with -ffp-contract=off, the vector body and a scalar remainder give the same bits. The
 // chunk's forces are then added to the accumulators by a scalar loop.
-template <class Law>
+template <bool Simd, class Law>
 void pair_forces(Simulation& s, const Law& law, double dt) {
   const std::size_t n = s.size();
   const std::size_t nblocks = s.block_first_.size() - 1;
@@ -128,8 +129,9 @@ void pair_forces(Simulation& s, const Law& law, double dt) {
     const auto block_end = static_cast<std::size_t>(pstart[first[b + 1]]);
     for (std::size_t begin = block_begin; begin < block_end; begin += kChunk) {
       const std::size_t end = std::min(block_end, begin + kChunk);
-#pragma omp simd reduction(+ : nc) reduction(max : mov)
-      for (std::size_t p = begin; p < end; ++p) {
+      // One pair: its forces into the chunk buffers; returns whether it touches. Inlined into
+      // both loops below, so the packed and the one-at-a-time loop run the same arithmetic.
+      auto pair = [&](std::size_t p) __attribute__((always_inline)) -> bool {
         const std::int32_t i = pi[p], j = pj[p];
         const double dx = cx[p] + (ux[j] - ux[i]);
         const double dy = cy[p] + (uy[j] - uy[i]);
@@ -179,8 +181,21 @@ void pair_forces(Simulation& s, const Law& law, double dt) {
         cfy[p - begin] = -fn * ny + ft * nx;
         cfn[p - begin] = fn;
         cxi[p - begin] = xi;
-        mov = std::max(mov, xi);
-        nc += touch ? 1 : 0;
+        return touch;
+      };
+      if constexpr (Simd) {
+#pragma omp simd reduction(+ : nc) reduction(max : mov)
+        for (std::size_t p = begin; p < end; ++p) {
+          nc += pair(p) ? 1 : 0;
+          mov = std::max(mov, cxi[p - begin]);
+        }
+      } else {
+        for (std::size_t p = begin; p < end; ++p) {
+          // The empty asm makes p opaque to the compiler, so this loop is never vectorised.
+          asm("" : "+r"(p));
+          nc += pair(p) ? 1 : 0;
+          mov = std::max(mov, cxi[p - begin]);
+        }
       }
       for (std::size_t p = begin; p < end; ++p) {
         const std::size_t e = p - begin;
@@ -218,7 +233,7 @@ void pair_forces(Simulation& s, const Law& law, double dt) {
 
 namespace {
 
-template <class Normal, class Tangential, class Damping>
+template <bool Simd, class Normal, class Tangential, class Damping>
 void run_kernel(Simulation& s, double dt) {
   const core::ContactParams& c = s.contact();
   PairLaw<Normal, Tangential, Damping> law{};
@@ -231,16 +246,22 @@ void run_kernel(Simulation& s, double dt) {
     law.damping.gamma_n = c.damping_normal;
     law.damping.gamma_t = c.damping_tangential;
   }
-  pair_forces(s, law, dt);
+  pair_forces<Simd>(s, law, dt);
 }
 
-template <class Normal>
+template <bool Simd, class Normal>
 auto select_kernel_for(bool frictional, bool damped) -> void (*)(Simulation&, double) {
   if (frictional)
-    return damped ? &run_kernel<Normal, CoulombSpring, ViscousDamping>
-                  : &run_kernel<Normal, CoulombSpring, NoDamping>;
-  return damped ? &run_kernel<Normal, Frictionless, ViscousDamping>
-                : &run_kernel<Normal, Frictionless, NoDamping>;
+    return damped ? &run_kernel<Simd, Normal, CoulombSpring, ViscousDamping>
+                  : &run_kernel<Simd, Normal, CoulombSpring, NoDamping>;
+  return damped ? &run_kernel<Simd, Normal, Frictionless, ViscousDamping>
+                : &run_kernel<Simd, Normal, Frictionless, NoDamping>;
+}
+
+template <bool Simd>
+auto select_kernel(core::ContactLaw law, bool frictional, bool damped) -> void (*)(Simulation&, double) {
+  return law == core::ContactLaw::hertz ? select_kernel_for<Simd, HertzNormal>(frictional, damped)
+                                        : select_kernel_for<Simd, LinearNormal>(frictional, damped);
 }
 
 }  // namespace
@@ -250,8 +271,10 @@ Simulation::Simulation(const core::Packing& p, const core::ContactParams& contac
   opt_.validate();
   frictional_ = contact.friction > 0.0;
   const bool damped = contact.damping_normal > 0.0 || (frictional_ && contact.damping_tangential > 0.0);
-  kernel_ = contact.law == core::ContactLaw::hertz ? select_kernel_for<HertzNormal>(frictional_, damped)
-                                                   : select_kernel_for<LinearNormal>(frictional_, damped);
+  kernels_[0] = select_kernel<true>(contact.law, frictional_, damped);
+  kernels_[1] = select_kernel<false>(contact.law, frictional_, damped);
+  if (opt_.kernel != PairKernel::automatic) kernel_choice_ = opt_.kernel == PairKernel::simd ? 0 : 1;
+  kernel_ = kernels_[kernel_choice_ == 1 ? 1 : 0];
   const std::size_t n = p.size();
   x0_.resize(n), y0_.resize(n), radius = p.radius;
   ux.assign(n, 0.0), uy.assign(n, 0.0);
@@ -310,7 +333,32 @@ void Simulation::compute_forces(double dt) {
   assemble_forces();
 }
 
-void Simulation::pair_pass(double dt) { kernel_(*this, dt); }
+// The automatic choice of the force loop (docs/engine.md, "The force loop"): the first
+// 2 + 2 kKernelProbes pair passes alternate between the packed and the one-at-a-time loop (the
+// same bits either way, so the run does not depend on it); the first pass of each is a
+// warm-up, then the loop with the lower median time is kept for the simulation's life.
+void Simulation::pair_pass(double dt) {
+  if (kernel_choice_ >= 0) return kernel_(*this, dt);
+  const int v = kernel_calls_ % 2;
+  const auto t0 = std::chrono::steady_clock::now();
+  kernels_[v](*this, dt);
+  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const int k = kernel_calls_ / 2 - 1;  // -1: the warm-up pair of passes
+  if (k >= 0) kernel_s_[v][k] = sec;
+  if (++kernel_calls_ < 2 * (kKernelProbes + 1)) return;
+  double med[2];
+  for (int w = 0; w < 2; ++w) {
+    double* t = kernel_s_[w];
+    std::nth_element(t, t + kKernelProbes / 2, t + kKernelProbes);
+    med[w] = t[kKernelProbes / 2];
+  }
+  kernel_choice_ = med[1] < med[0] ? 1 : 0;
+  kernel_ = kernels_[kernel_choice_];
+}
+
+const char* Simulation::pair_kernel() const {
+  return kernel_choice_ < 0 ? "timing" : kernel_choice_ == 0 ? "simd" : "scalar";
+}
 
 void Simulation::assemble_forces() {
   const std::size_t n = size();

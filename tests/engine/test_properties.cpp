@@ -6,6 +6,8 @@
 #include <chrono>
 #include <numeric>
 #include <thread>
+#include <tuple>
+#include <string>
 
 #include <omp.h>
 
@@ -186,6 +188,51 @@ TEST_CASE("threaded equals serial bit for bit", "[engine][property]") {
     same = same && p1.contacts[k].fn == p2.contacts[k].fn && p1.contacts[k].ft == p2.contacts[k].ft;
   CHECK(same);
   CHECK(r1.max_force_residual == r2.max_force_residual);
+}
+
+TEST_CASE("the packed and the one-at-a-time force loop give the same bits for every law", "[engine][property]") {
+  // The force loop exists twice (docs/engine.md, "The force loop"): packed (SIMD lanes) and
+  // one pair at a time; the automatic choice times both on the first pair passes. Built without
+  // FMA contraction and with the same arithmetic inlined into both, they must agree bit for bit,
+  // so the choice (and an automatic run that alternates them) cannot change a run.
+  core::Packing p = test::overlapping_packing(2500, 0.86, 31);
+  test::random_velocities(p, 0.02, 32);
+  for (core::ContactLaw law : {core::ContactLaw::linear, core::ContactLaw::hertz})
+    for (double mu : {0.0, 0.5})
+      for (double g : {0.0, 0.5}) {
+        const core::ContactParams c = test::contact(law, mu, g, 0.5 * g);
+        auto run = [&](engine::PairKernel k) {
+          engine::SimulationOptions o;
+          o.kernel = k;
+          engine::Simulation s(p, c, o);
+          engine::run_md(s, 0.05, 60);  // past the automatic choice's 26 timed passes
+          engine::RelaxOptions ro;
+          ro.dt = 0.1, ro.max_steps = 100, ro.tol = 1e-12;
+          const engine::RelaxReport r = engine::relax(s, ro);
+          return std::tuple{s.to_packing(), r, std::string(s.pair_kernel())};
+        };
+        const auto [pv, rv, kv] = run(engine::PairKernel::simd);
+        const auto [ps, rs, ks] = run(engine::PairKernel::scalar);
+        const auto [pa, ra, ka] = run(engine::PairKernel::automatic);
+        INFO("law " << core::to_string(law) << ", mu " << mu << ", damping " << g << ", automatic chose " << ka);
+        CHECK(kv == "simd");
+        CHECK(ks == "scalar");
+        CHECK((ka == "simd" || ka == "scalar"));
+        REQUIRE(pv.contacts.size() > 2500);
+        CHECK(pv.x == ps.x);
+        CHECK(pv.y == ps.y);
+        CHECK(pv.angle == ps.angle);
+        CHECK(pv.x == pa.x);
+        CHECK(pv.y == pa.y);
+        REQUIRE(pv.contacts.size() == ps.contacts.size());
+        bool same = true;
+        for (std::size_t k = 0; k < pv.contacts.size(); ++k)
+          same = same && pv.contacts[k].fn == ps.contacts[k].fn && pv.contacts[k].ft == ps.contacts[k].ft &&
+                 pv.contacts[k].fn == pa.contacts[k].fn && pv.contacts[k].ft == pa.contacts[k].ft;
+        CHECK(same);
+        CHECK(rv.max_force_residual == rs.max_force_residual);
+        CHECK(rv.mean_overlap == ra.mean_overlap);
+      }
 }
 
 TEST_CASE("tangential histories survive neighbour rebuilds and reordering", "[engine][property]") {

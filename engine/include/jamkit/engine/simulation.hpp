@@ -27,8 +27,15 @@
 
 namespace jamkit::engine {
 
+// How the force loop evaluates its pairs (docs/engine.md, "The force loop"): packed (SIMD
+// lanes, gathers of the particle data) or one pair at a time. Both give the same bits;
+// which is faster depends on the machine (gathers are slow on some), so by default the
+// simulation times both on its first steps and keeps the faster.
+enum class PairKernel { automatic, simd, scalar };
+
 struct SimulationOptions {
   double skin = 0.3;          // Verlet skin [rbar]: larger = fewer rebuilds but more pairs per step
+  PairKernel kernel = PairKernel::automatic;
 
   void validate() const;
 };
@@ -71,6 +78,10 @@ class Simulation {
   // sums) and accumulates the forces in two parts per particle; the force on k is
   // (ax[k] + ax[n + k], ay[k] + ay[n + k]) and its torque r_k (at[k] + at[n + k]), n = size().
   void pair_pass(double dt);
+  // The force loop in use: "simd" or "scalar", or "timing" while the automatic choice is
+  // still timing both (its first 2 + 2 kKernelProbes pair passes).
+  const char* pair_kernel() const;
+  static constexpr int kKernelProbes = 12;
   struct ForceParts {
     const double* ax;
     const double* ay;
@@ -109,7 +120,7 @@ class Simulation {
   std::vector<std::int32_t> label;  // original index of internal particle k
 
  private:
-  template <class Law>
+  template <bool Simd, class Law>
   friend void pair_forces(Simulation& s, const Law& law, double dt);
 
   // A tangential history keyed by the labels of its pair (lower << 32 | higher), oriented as
@@ -140,7 +151,13 @@ class Simulation {
   core::ContactParams contact_;
   SimulationOptions opt_;
   bool frictional_ = false;
-  void (*kernel_)(Simulation&, double) = nullptr;
+  void (*kernel_)(Simulation&, double) = nullptr;         // the one in use
+  void (*kernels_[2])(Simulation&, double) = {nullptr, nullptr};  // simd, scalar
+  // The automatic choice: pair passes timed so far (alternating simd, scalar; the first of
+  // each is a warm-up), their seconds, and the choice (-1 while timing, 0 simd, 1 scalar).
+  int kernel_calls_ = 0;
+  int kernel_choice_ = -1;
+  double kernel_s_[2][kKernelProbes] = {};
 
   // Verlet list (pairs within r_i + r_j + skin at the last build), in internal indices,
   // ordered by i: the pairs of particle i are istart_[i] .. istart_[i+1]). Particles are
