@@ -1,6 +1,7 @@
 // jamkit export lammps SCENE.toml -o DIR
-// Writes the scene's protocol as a LAMMPS input (DIR/in.jamkit), the engine's own random
-// placement for the scene's seed (DIR/init.data), the scene text (DIR/scene.toml, read back by
+// Writes the scene's protocol as a LAMMPS input (DIR/in.jamkit), the packing jamkit's engine
+// starts from (DIR/init.data: the random placement for the scene's seed, or start.from; the
+// script relaxes it and continues the grid from a jammed one), the scene text (DIR/scene.toml, read back by
 // `jamkit import lammps`) and DIR/README (how to run it). What the script does and where it
 // differs from jamkit's engine: docs/lammps.md, "Running a jamkit scene on LAMMPS".
 // Scene keys LAMMPS cannot honour are refused (exit 2, naming the key); nothing is written
@@ -52,8 +53,6 @@ void check_exportable(const core::Scene& s) {
     refuse("protocol.relaxer", "\"fire\"",
            "LAMMPS has no FIRE minimizer for granular pair styles with tangential history: set "
            "protocol.relaxer = \"damped\" (docs/lammps.md: what the export runs and what it changes)");
-  if (!s.start.from.empty())
-    refuse("start.from", "\"\"", "the export starts from jamkit's random placement only (init.data)");
 }
 
 // The largest divisor of max_relax_steps among 50, 25, 20, 10, 5, 4, 2, 1: the interval of
@@ -64,12 +63,19 @@ long check_interval(long max_steps) {
   return 1;
 }
 
+// init.data: the packing jamkit's engine starts from (engine::GenerateStart: the random
+// placement, or start.from), positions, radii and box with 17 digits (read back they are the
+// engine's doubles), velocities and spins when the start has them. Tangential springs cannot be
+// written (a data file has no pair history): LAMMPS starts them at zero (docs/lammps.md).
 std::string data_file(const core::Packing& p, const core::Scene& s) {
   std::string out;
   out.reserve(80 * p.size() + 400);
-  out += fmt::format("LAMMPS data file written by jamkit export lammps (jamkit {}): the random placement of {} "
-                     "(system.seed = {})\n\n",
-                     kVersion, s.source, s.system.seed);
+  const std::string what =
+      s.start.from.empty()
+          ? fmt::format("the random placement of {} (system.seed = {})", s.source, s.system.seed)
+          : fmt::format("the start of {} (start.from = {}{})", s.source, s.start.from,
+                        s.start.state >= 0 ? fmt::format(", start.state = {}", s.start.state) : std::string());
+  out += fmt::format("LAMMPS data file written by jamkit export lammps (jamkit {}): {}\n\n", kVersion, what);
   out += fmt::format("{} atoms\n1 atom types\n\n", p.size());
   out += fmt::format("0 {} xlo xhi\n0 {} ylo yhi\n-0.5 0.5 zlo zhi\n\n", num(p.box.lx), num(p.box.ly));
   // atom_style sphere: id type diameter density x y z. The density is reset by the script
@@ -77,6 +83,15 @@ std::string data_file(const core::Packing& p, const core::Scene& s) {
   out += "Atoms # sphere\n\n";
   for (std::size_t k = 0; k < p.size(); ++k)
     out += fmt::format("{} 1 {} 0.318309886183791 {} {} 0\n", k + 1, num(2.0 * p.radius[k]), num(p.x[k]), num(p.y[k]));
+  const bool v = p.vx.size() == p.size() && p.vy.size() == p.size();
+  const bool w = p.friction > 0.0 && p.omega.size() == p.size();  // the engine ignores spins without friction
+  if (v || w) {
+    // atom_style sphere: id vx vy vz wx wy wz; the engine starts with the same (docs/engine.md).
+    out += "\nVelocities\n\n";
+    for (std::size_t k = 0; k < p.size(); ++k)
+      out += fmt::format("{} {} {} 0 0 0 {}\n", k + 1, v ? num(p.vx[k]) : "0", v ? num(p.vy[k]) : "0",
+                         w ? num(p.omega[k]) : "0");
+  }
   return out;
 }
 
@@ -194,6 +209,23 @@ std::string input_script(const core::Scene& s, const ScriptParams& q) {
   L("variable        totsteps equal 0");
   L("print           \"# one line per stored state, written after its dumps are closed\" file states.txt screen no");
   L("");
+  L("# ---- relax the start (docs/engine.md, Protocol 1: jamkit's relax_start) ----");
+  L("# Unjammed: compress in coarse steps. Jammed (a jammed start.from): continue the grid from its");
+  L("# <xi_n>, skipping the grid values whose window lies below it, and aim at the next one.");
+  L("variable        s0 equal $(step)");
+  L("run             ${maxrelax}");
+  L("variable        steps equal $(step-v_s0)");
+  L("variable        nrelax equal 1");
+  L("variable        totsteps equal ${steps}");
+  L("variable        phic equal $(v_phi)");
+  L("if \"$(v_unjam) > 0.5\" then \"jump SELF compress\"");
+  L("variable        jammed equal 1");
+  L("variable        xic equal $(v_ximean)");
+  L("label           skipgrid");
+  L("  if \"${k} < ${lastk} && $(v_first*10^(v_k/v_spd)*v_win) < ${xic}\" then \"variable k equal $(v_k+1)\" \"jump SELF skipgrid\"");
+  L("variable        g equal $(v_first*10^(v_k/v_spd))");
+  L(fmt::format("variable        dphi equal $({})", lmax("(v_g-v_xic)/0.5", "1e-14*v_phic")));
+  L("");
   L("label           compress");
   L("  if \"${nstored} >= ${maxstates}\" then \"variable reason string max_states\" \"jump SELF finish\"");
   L("  if \"${stuck} >= 3 || ${since} >= 2000\" then \"variable reason string no_progress\" \"jump SELF finish\"");
@@ -282,7 +314,7 @@ std::string readme(const core::Scene& s, std::size_t n) {
   return fmt::format(
       "This directory runs jamkit scene {} (N = {}) on LAMMPS.\n\n"
       "  in.jamkit   the protocol as a LAMMPS input (LAMMPS 29Sep2021 or later, GRANULAR package)\n"
-      "  init.data   the random placement jamkit's engine starts from for system.seed = {}\n"
+      "  init.data   the packing jamkit's engine starts from: {}\n"
       "  scene.toml  the scene, verbatim (read back by jamkit import)\n\n"
       "Run it here, on K MPI ranks (as root add --allow-run-as-root):\n\n"
       "  cd {}\n"
@@ -294,7 +326,10 @@ std::string readme(const core::Scene& s, std::size_t n) {
       "What the script does, and where it differs from jamkit's own engine (damped dynamics\n"
       "instead of FIRE, overshoots unloaded instead of undone): jamkit's docs/lammps.md,\n"
       "\"Running a jamkit scene on LAMMPS\"; sizes and routes: docs/scale.md.\n",
-      s.source, n, s.system.seed, ".", ".");
+      s.source, n,
+      s.start.from.empty() ? fmt::format("the random placement for system.seed = {}", s.system.seed)
+                           : fmt::format("start.from = {} (tangential springs start at zero)", s.start.from),
+      ".", ".");
 }
 
 }  // namespace
@@ -311,7 +346,6 @@ Runner add_export(CLI::App& app, const GlobalOptions& g) {
   return [o, &g] {
     const core::Scene scene = core::load_scene(o->scene);
     check_exportable(scene);
-    engine::check_scene(scene);  // dt, tol floor, box, memory of the placement (docs/engine.md, Limits)
 
     const fs::path dir(o->output);
     std::error_code ec;
@@ -327,7 +361,13 @@ Runner add_export(CLI::App& app, const GlobalOptions& g) {
     if (!fs::is_directory(parent, ec))
       throw core::InputError(o->output, 0, "-o", parent.string(), "the parent directory does not exist");
 
-    const core::Packing p = engine::random_placement(scene);
+    // What jamkit's engine starts from: the random placement, or start.from read and checked as
+    // generate does (docs/engine.md, Limits: dt, tol floor, box, memory of the placement), before
+    // anything is written.
+    const core::Packing p = engine::GenerateStart::from_scene(scene).packing;
+    std::size_t springs = 0;
+    if (scene.contact.friction > 0.0)
+      for (const auto& c : p.contacts) springs += c.ft != 0.0;
     ScriptParams q;
     q.n = p.size();
     double min_mass = 1e300, max_r = 0.0, min_r = 1e300;
@@ -364,6 +404,12 @@ Runner add_export(CLI::App& app, const GlobalOptions& g) {
       throw;
     }
     if (g.verbosity() != apps::Verbosity::quiet) {
+      if (springs > 0)
+        fmt::print(stderr,
+                   "export: note: the start ({}) has {} contacts with a tangential force: LAMMPS starts every "
+                   "tangential spring at zero (a data file has no pair history), jamkit's engine keeps them "
+                   "(docs/lammps.md)\n",
+                   scene.start.from, springs);
       if (scene.contact.law == core::ContactLaw::hertz && scene.contact.friction > 0.0)
         fmt::print(stderr,
                    "export: note: contact.law = \"hertz\": LAMMPS gran/hertz/history's tangential force is "

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "helpers.hpp"
@@ -76,6 +77,47 @@ std::pair<double, double> residuals(const core::Packing& p) {
   return {f / mean_fn, t / mean_fn};
 }
 
+// A jammed start for start.from: N = 300 (kScene's system), FIRE to tol 1e-6, one state at
+// <xi_n> = 7e-4, below the first grid value 1e-3 of from_scene() (a second or two). Made
+// frictionless it has no tangential forces, so it is balanced with friction too and both
+// engines start from the same state (LAMMPS cannot take the springs of a frictional start).
+std::string start_scene(double mu) {
+  return fmt::format("[system]\nn_particles = 300\nseed = 3\n\n[contact]\nfriction = {}\n\n[protocol]\ntol = 1e-6\n"
+                     "first_mean_overlap = 7e-4\ntarget_mean_overlap = 7e-4\nstates_per_decade = 2\n",
+                     mu);
+}
+
+// The damped scene above jamming from a start: states at 1e-3 and 10^-2.5, no first-state window.
+std::string from_scene(const std::string& start) {
+  return "[contact]\nfriction = 0.5\n\n[protocol]\nrelaxer = \"damped\"\ntol = 1e-4\nfirst_mean_overlap = 1e-3\n"
+         "target_mean_overlap = 3e-3\nstates_per_decade = 2\n\n[start]\nfrom = \"" +
+         start + "\"\n";
+}
+
+// jamkit generate of kStartScene into DIR/start.h5; its stored state.
+core::StoredState make_start(const test::TempDir& dir, double mu) {
+  test::write_text(dir.file("start.toml"), start_scene(mu));
+  auto r = test::run_jamkit("generate " + dir.file("start.toml") + " -o " + dir.file("start.h5"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  core::RunReader rd(dir.file("start.h5"));
+  REQUIRE(rd.n_states() == 1);
+  return rd.read_state(0);
+}
+
+// Positions, radii, box and velocities identical, bit for bit.
+void check_same_packing(const core::Packing& got, const core::Packing& want, bool spins) {
+  REQUIRE(got.size() == want.size());
+  CHECK(got.box.lx == want.box.lx);
+  CHECK(got.box.ly == want.box.ly);
+  CHECK(got.x == want.x);
+  CHECK(got.y == want.y);
+  CHECK(got.radius == want.radius);
+  CHECK(got.vx == want.vx);
+  CHECK(got.vy == want.vy);
+  if (spins) CHECK(got.omega == want.omega);
+}
+
 }  // namespace
 
 TEST_CASE("export lammps refuses what LAMMPS cannot honour, writing nothing", "[cli]") {
@@ -87,14 +129,6 @@ TEST_CASE("export lammps refuses what LAMMPS cannot honour, writing nothing", "[
   CHECK(r.exit_code == 2);
   CHECK(r.output.find("protocol.relaxer") != std::string::npos);
   CHECK(r.output.find("fire") != std::string::npos);
-  CHECK(!fs::exists(dir.file("out")));
-
-  const std::string from = dir.file("from.toml");
-  test::write_text(from, "[protocol]\nrelaxer = \"damped\"\n[start]\nfrom = \"x.data\"\n");
-  r = test::run_jamkit("export lammps " + from + " -o " + dir.file("out"));
-  INFO(r.output);
-  CHECK(r.exit_code == 2);
-  CHECK(r.output.find("from.toml:4: start.from") != std::string::npos);
   CHECK(!fs::exists(dir.file("out")));
 
   // A non-empty directory is never written into.
@@ -128,6 +162,82 @@ TEST_CASE("export lammps: init.data is the engine's own random placement, bit fo
   for (std::size_t k = 0; k < want.size(); ++k)
     same += got.x[k] == want.x[k] && got.y[k] == want.y[k] && got.radius[k] == want.radius[k];
   CHECK(same == want.size());
+}
+
+TEST_CASE("export lammps from start.from: init.data is the start's packing, bit for bit", "[cli]") {
+  test::TempDir dir;
+  const core::StoredState start = make_start(dir, 0.5);
+  REQUIRE(start.packing.vx.size() == start.packing.size());
+
+  // A jamkit run's state: positions, radii, box, velocities and spins as the engine starts from.
+  test::write_text(dir.file("h5.toml"), from_scene(dir.file("start.h5")));
+  auto r = test::run_jamkit("export lammps " + dir.file("h5.toml") + " -o " + dir.file("h5"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  std::size_t with_ft = 0;
+  for (const auto& c : start.packing.contacts) with_ft += c.ft != 0.0;
+  REQUIRE(with_ft > 0);
+  // The start's tangential forces cannot go into a data file: said, not hidden.
+  CHECK(r.output.find(fmt::format("has {} contacts with a tangential force", with_ft)) != std::string::npos);
+  CHECK(r.output.find("300 disks, 2 grid states") != std::string::npos);
+  const core::Packing from_h5 = core::read_lammps_data(dir.file("h5/init.data"));
+  check_same_packing(from_h5, start.packing, true);
+  const core::Packing engine_start = engine::GenerateStart::from_scene(core::load_scene(dir.file("h5.toml"))).packing;
+  check_same_packing(from_h5, engine_start, true);
+  // The script relaxes the start first and continues the grid from a jammed one.
+  const std::string script = test::read_text(dir.file("h5/in.jamkit"));
+  const auto relax = script.find("# ---- relax the start");
+  REQUIRE(relax != std::string::npos);
+  CHECK(relax < script.find("label           compress"));
+  CHECK(script.find("jump SELF skipgrid") != std::string::npos);
+
+  // A LAMMPS data file (box not at the origin, a Velocities section): what jamkit reads of it.
+  std::string data = "hand-made start\n\n300 atoms\n1 atom types\n\n";
+  const core::Packing& sp = start.packing;
+  data += fmt::format("-3 {:.17g} xlo xhi\n-2 {:.17g} ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n", sp.box.lx - 3.0,
+                      sp.box.ly - 2.0);
+  for (std::size_t k = 0; k < sp.size(); ++k)
+    data += fmt::format("{} 1 {:.17g} 1 {:.17g} {:.17g} 0\n", k + 1, 2.0 * sp.radius[k], sp.x[k] - 3.0, sp.y[k] - 2.0);
+  data += "\nVelocities\n\n";
+  for (std::size_t k = 0; k < sp.size(); ++k) data += fmt::format("{} {} -0.5 0 0 0 0.25\n", k + 1, 1e-3 * static_cast<double>(k));
+  test::write_text(dir.file("start.data"), data);
+  test::write_text(dir.file("data.toml"), from_scene(dir.file("start.data")));
+  r = test::run_jamkit("export lammps " + dir.file("data.toml") + " -o " + dir.file("data"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.output.find("tangential force") == std::string::npos);  // a data file has no springs to lose
+  const core::Packing want = core::read_lammps_data(dir.file("start.data"));
+  check_same_packing(core::read_lammps_data(dir.file("data/init.data")), want, true);
+  CHECK(core::read_lammps_data(dir.file("data/init.data")).vx[7] == 1e-3 * 7.0);
+  CHECK(core::read_lammps_data(dir.file("data/init.data")).omega[7] == 0.25);
+  CHECK(test::read_text(dir.file("data/init.data")).find("start.from = " + dir.file("start.data")) != std::string::npos);
+}
+
+TEST_CASE("export lammps: an unreadable start.from is exit 2 naming the file, nothing written", "[cli]") {
+  test::TempDir dir;
+  test::write_text(dir.file("missing.toml"), from_scene(dir.file("nowhere.data")));
+  auto r = test::run_jamkit("export lammps " + dir.file("missing.toml") + " -o " + dir.file("out"));
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find(dir.file("nowhere.data")) != std::string::npos);
+  CHECK(!fs::exists(dir.file("out")));
+
+  test::write_text(dir.file("junk.data"), "not a data file\n\n3 atoms\n");
+  test::write_text(dir.file("junk.toml"), from_scene(dir.file("junk.data")));
+  r = test::run_jamkit("export lammps " + dir.file("junk.toml") + " -o " + dir.file("out"));
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find(dir.file("junk.data")) != std::string::npos);
+  CHECK(!fs::exists(dir.file("out")));
+
+  test::write_text(dir.file("junk.h5"), "not an HDF5 file\n");
+  test::write_text(dir.file("junkh5.toml"), from_scene(dir.file("junk.h5")));
+  r = test::run_jamkit("export lammps " + dir.file("junkh5.toml") + " -o " + dir.file("out"));
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find(dir.file("junk.h5")) != std::string::npos);
+  CHECK(!fs::exists(dir.file("out")));
+  for (const auto& e : fs::directory_iterator(dir.path())) CHECK(e.path().filename().string().rfind(".out", 0) != 0);
 }
 
 TEST_CASE("import lammps: bad directories exit 2 naming the file, nothing written", "[cli]") {
@@ -242,6 +352,66 @@ TEST_CASE("export a scene, run it on LAMMPS with 2 MPI ranks, import every state
   // An existing run file is not replaced without --force.
   r = test::run_jamkit("import lammps " + out + " -o " + run);
   CHECK(r.exit_code == 2);
+}
+
+TEST_CASE("export from a jammed start, run it on LAMMPS with 2 MPI ranks: the grid continues from the start", "[cli]") {
+  if (!have_lammps()) {
+    std::puts("SKIP: lmp or mpirun not found (apt-get install lammps openmpi-bin)");
+    std::exit(kSkipCode);
+  }
+  test::TempDir dir;
+  const core::StoredState start = make_start(dir, 0.0);
+  for (const auto& c : start.packing.contacts) REQUIRE(c.ft == 0.0);
+  const double phi0 = start.packing.packing_fraction();
+  const std::string scene_path = dir.file("s.toml");
+  test::write_text(scene_path, from_scene(dir.file("start.h5")));
+  const std::string out = dir.file("lmp");
+  auto r = test::run_jamkit("export lammps " + scene_path + " -o " + out);
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  r = test::run_command("cd " + out + " && OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -np 2 lmp -in in.jamkit -screen none");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK(test::read_text(out + "/end.txt").find("end target_reached states 2") == 0);
+  const std::string run = dir.file("run.h5");
+  r = test::run_jamkit("import lammps " + out + " -o " + run);
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+
+  // jamkit's engine on the same scene and start.
+  const std::string own = dir.file("own.h5");
+  r = test::run_jamkit("generate " + scene_path + " -o " + own);
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+
+  const core::Scene scene = core::load_scene(scene_path);
+  const auto& pr = scene.protocol;
+  const double window = std::pow(10.0, 0.25 / pr.states_per_decade);
+  core::RunReader rd(run), ro(own);
+  REQUIRE(rd.n_states() == 2);
+  REQUIRE(ro.n_states() == 2);
+  for (std::size_t k = 0; k < 2; ++k) {
+    INFO("state " << k);
+    const core::StoredState s = rd.read_state(k), o = ro.read_state(k);
+    CHECK(s.info.extra.at("grid_index") == static_cast<double>(k));
+    CHECK(o.info.extra.at("grid_index") == static_cast<double>(k));
+    const double g = pr.first_mean_overlap * std::pow(10.0, static_cast<double>(k) / pr.states_per_decade);
+    const double xi = s.packing.mean_overlap();
+    CHECK(xi >= g / window);
+    CHECK(xi <= g * window);
+    CHECK(s.info.termination == "converged");
+    const auto [fres, tres] = residuals(s.packing);
+    CHECK(fres <= pr.tol);
+    CHECK(tres <= pr.tol);
+    // Both engines step up from the jammed start along <xi_n> ~ (phi - phi_J): the same packing
+    // fraction to well within one coarse step (0.02, what an unjammed start would take first).
+    CHECK(std::abs(s.info.packing_fraction - o.info.packing_fraction) < 1e-3);
+    if (k == 0) {
+      CHECK(s.info.packing_fraction - phi0 > 0.0);
+      CHECK(s.info.packing_fraction - phi0 < 2e-3);
+      CHECK(s.info.extra.at("relaxations") <= 6.0);
+    }
+  }
 }
 
 TEST_CASE("export and import have --help and refuse other engines", "[cli]") {
