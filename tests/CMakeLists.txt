@@ -98,7 +98,7 @@ jamkit_add_tests(jamkit_apps_tests
 # The Python module (python/, docs/python.md): pytest under Debian's /usr/bin/python3, one CTest
 # test per file, against the jamkit command of this build.
 if(JAMKIT_BUILD_PYTHON)
-  foreach(file test_python_module test_python_generate)
+  foreach(file test_python_module test_python_generate test_tile_packing)
     add_test(NAME python_${file}
       COMMAND ${JAMKIT_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/${file}.py)
     set_tests_properties(python_${file} PROPERTIES TIMEOUT 600
