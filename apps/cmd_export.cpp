@@ -165,8 +165,6 @@ std::string input_script(const core::Scene& s, const ScriptParams& q) {
   L(fmt::format("variable        dragy atom -{}*mass*vy", num(drag - 1.0 / damp)));
   L(fmt::format("fix             dragt all addforce v_dragx v_dragy 0.0     # the rest of the drag {} m v", num(drag)));
   L(fmt::format("timestep        {}", num(q.dt)));
-  L("thermo          0");
-  L("thermo_style    custom step atoms");
   L("");
   L("# ---- what a relaxation measures (docs/engine.md, Relaxation) ----");
   L("compute         rad all property/atom radius");
@@ -193,6 +191,11 @@ std::string input_script(const core::Scene& s, const ScriptParams& q) {
   L("variable        bal equal (v_fnmean>0)&&(v_res<=v_tol)&&(v_tres<=v_toltq)");
   L("variable        conv equal v_unjam||v_bal");
   L(fmt::format("fix             halt all halt {} v_conv > 0.5 error continue message no", q.chunk));
+  // Progress in log.lammps: a relaxation's residuals every 10 checks, and at its first and last
+  // step (a long job that is stopped still says how far its last relaxation got).
+  L(fmt::format("thermo          {}   # the residuals and <xi_n> every 10 convergence checks", 10 * q.chunk));
+  L("thermo_style    custom step v_res v_tres v_ximean v_z");
+  L("thermo_modify   norm no flush yes");
   L("");
   L("# ---- the protocol (docs/engine.md, Protocol; differences: docs/lammps.md) ----");
   L("variable        k equal 0           # next grid index");

@@ -373,6 +373,16 @@ TEST_CASE("export from a jammed start, run it on LAMMPS with 2 MPI ranks: the gr
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   CHECK(test::read_text(out + "/end.txt").find("end target_reached states 2") == 0);
+  // Progress of every relaxation in the log: its residuals and <xi_n> (thermo), the start's first.
+  const std::string log = test::read_text(out + "/log.lammps");
+  const auto head = log.find("Step v_res v_tres v_ximean v_z");
+  REQUIRE(head != std::string::npos);
+  std::istringstream first_row(log.substr(log.find('\n', head) + 1));
+  double step0 = -1, res0 = -1, tres0 = -1, xi0 = -1;
+  first_row >> step0 >> res0 >> tres0 >> xi0;
+  CHECK(step0 == 0.0);
+  CHECK(res0 < 1e-4);  // the start is balanced: frictionless, relaxed to 1e-6
+  CHECK(xi0 == Approx(start.packing.mean_overlap()).epsilon(1e-9));
   const std::string run = dir.file("run.h5");
   r = test::run_jamkit("import lammps " + out + " -o " + run);
   INFO(r.output);
