@@ -382,7 +382,7 @@ TEST_CASE("export from a jammed start, run it on LAMMPS with 2 MPI ranks: the gr
   first_row >> step0 >> res0 >> tres0 >> xi0;
   CHECK(step0 == 0.0);
   CHECK(res0 < 1e-4);  // the start is balanced: frictionless, relaxed to 1e-6
-  CHECK(xi0 == Approx(start.packing.mean_overlap()).epsilon(1e-9));
+  CHECK(xi0 == Approx(start.packing.mean_overlap()).epsilon(1e-6));  // thermo prints 8 digits
   const std::string run = dir.file("run.h5");
   r = test::run_jamkit("import lammps " + out + " -o " + run);
   INFO(r.output);
