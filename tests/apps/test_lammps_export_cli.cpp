@@ -215,28 +215,18 @@ TEST_CASE("export lammps from start.from: init.data is the start's packing, bit 
 
 TEST_CASE("export lammps: an unreadable start.from is exit 2 naming the file, nothing written", "[cli]") {
   test::TempDir dir;
-  test::write_text(dir.file("missing.toml"), from_scene(dir.file("nowhere.data")));
-  auto r = test::run_jamkit("export lammps " + dir.file("missing.toml") + " -o " + dir.file("out"));
-  INFO(r.output);
-  CHECK(r.exit_code == 2);
-  CHECK(r.output.find(dir.file("nowhere.data")) != std::string::npos);
-  CHECK(!fs::exists(dir.file("out")));
-
   test::write_text(dir.file("junk.data"), "not a data file\n\n3 atoms\n");
-  test::write_text(dir.file("junk.toml"), from_scene(dir.file("junk.data")));
-  r = test::run_jamkit("export lammps " + dir.file("junk.toml") + " -o " + dir.file("out"));
-  INFO(r.output);
-  CHECK(r.exit_code == 2);
-  CHECK(r.output.find(dir.file("junk.data")) != std::string::npos);
-  CHECK(!fs::exists(dir.file("out")));
-
   test::write_text(dir.file("junk.h5"), "not an HDF5 file\n");
-  test::write_text(dir.file("junkh5.toml"), from_scene(dir.file("junk.h5")));
-  r = test::run_jamkit("export lammps " + dir.file("junkh5.toml") + " -o " + dir.file("out"));
-  INFO(r.output);
-  CHECK(r.exit_code == 2);
-  CHECK(r.output.find(dir.file("junk.h5")) != std::string::npos);
-  CHECK(!fs::exists(dir.file("out")));
+  // a missing data file, a data file that is not one, an .h5 that is not HDF5
+  for (const char* start : {"nowhere.data", "junk.data", "junk.h5"}) {
+    const std::string scene = dir.file(std::string(start) + ".toml");
+    test::write_text(scene, from_scene(dir.file(start)));
+    const auto r = test::run_jamkit("export lammps " + scene + " -o " + dir.file("out"));
+    INFO(start << ": " << r.output);
+    CHECK(r.exit_code == 2);
+    CHECK(r.output.find(dir.file(start)) != std::string::npos);
+    CHECK(!fs::exists(dir.file("out")));
+  }
   for (const auto& e : fs::directory_iterator(dir.path())) CHECK(e.path().filename().string().rfind(".out", 0) != 0);
 }
 
