@@ -145,8 +145,8 @@ Runner add_generate(CLI::App& app, const GlobalOptions& g) {
       return static_cast<int>(apps::ExitCode::not_converged);
     }
     fmt::print("generate: {} -> {}\n", r.brief(), path);
-    fmt::print("threads: up to {} ({} CPUs available); {}\n", max_threads, engine::available_cpus(),
-               engine::describe_team_steps());
+    fmt::print("threads: up to {} ({} CPUs available); {}; force loop: {}\n", max_threads,
+               engine::available_cpus(), engine::describe_team_steps(), r.pair_kernel);
     if (r.max_steps_states > 0) {
       fmt::print(stderr, "jamkit generate: {} stored states hit protocol.max_relax_steps = {} before reaching tol\n",
                  r.max_steps_states, scene.protocol.max_relax_steps);

@@ -295,6 +295,7 @@ class Compression {
   Clock::time_point t0_ = Clock::now();
   GenerateReport rep_;
   double write_s0_ = 0.0;
+  PairKernelChoices kernels0_ = pair_kernel_choices();  // the force loops chosen before this run
   // Grid of stored <xi_n>: first * 10^(k / spd); a state is stored when it lands within a
   // quarter of the grid spacing (in log) of the next grid value.
   double window_ = 1.0;
@@ -647,6 +648,7 @@ bool Compression::store(const Simulation& trial, const RelaxReport& r) {
 GenerateReport Compression::finish() {
   rep_.threads_max = max_threads();
   rep_.threads_used = describe_team_steps();
+  rep_.pair_kernel = describe_pair_kernels(kernels0_);
   rep_.states_total = static_cast<std::int64_t>(writer_.n_states());
   rep_.wall_s = seconds_since(t0_);
   rep_.write_s = writer_.write_seconds() - write_s0_;
@@ -690,9 +692,9 @@ std::string GenerateReport::full() const {
   s += fmt::format("states: {} stored now, {} in the run; final <xi_n> {:.4e}; max residual {:.2e}; {} stored at the "
                    "step cap\n",
                    states_stored, states_total, final_mean_overlap, max_residual, max_steps_states);
-  s += fmt::format("asked / used: tol {:.3g} / {:.3g}; relaxer {}; base dt {:.4g}; threads {} / up to {} ({})\n",
+  s += fmt::format("asked / used: tol {:.3g} / {:.3g}; relaxer {}; base dt {:.4g}; threads {} / up to {} ({}); force loop {}\n",
                    tol_given, tol_used, relaxer, dt, threads_given < 0 ? std::string("not given") : threads_given == 0 ? std::string("0 (automatic)") : std::to_string(threads_given),
-                   threads_max, threads_used);
+                   threads_max, threads_used, pair_kernel.empty() ? std::string("-") : pair_kernel);
   s += fmt::format("relaxations {} (rejected steps {}), MD steps {}, neighbour-list rebuilds {}\n", relaxations,
                    rejected_steps, md_steps, rebuilds);
   s += fmt::format("below jamming (to the first stored state): {} relaxations, {} MD steps, {:.1f} s ({:.0f}% of the run); "

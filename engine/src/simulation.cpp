@@ -2,6 +2,7 @@
 #include "jamkit/engine/simulation.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -337,6 +338,10 @@ void Simulation::compute_forces(double dt) {
 // 2 + 2 kKernelProbes pair passes alternate between the packed and the one-at-a-time loop (the
 // same bits either way, so the run does not depend on it); the first pass of each is a
 // warm-up, then the loop with the lower median time is kept for the simulation's life.
+namespace {
+std::atomic<std::int64_t> g_kernel_choices[2] = {0, 0};  // simd, scalar: every automatic choice
+}  // namespace
+
 void Simulation::pair_pass(double dt) {
   if (kernel_choice_ >= 0) return kernel_(*this, dt);
   const int v = kernel_calls_ % 2;
@@ -354,6 +359,16 @@ void Simulation::pair_pass(double dt) {
   }
   kernel_choice_ = med[1] < med[0] ? 1 : 0;
   kernel_ = kernels_[kernel_choice_];
+  ++g_kernel_choices[kernel_choice_];
+}
+
+PairKernelChoices pair_kernel_choices() { return {g_kernel_choices[0].load(), g_kernel_choices[1].load()}; }
+
+std::string describe_pair_kernels(const PairKernelChoices& since) {
+  const std::int64_t v = g_kernel_choices[0].load() - since.simd, c = g_kernel_choices[1].load() - since.scalar;
+  if (v + c == 0) return "not timed";
+  if (v == 0 || c == 0) return fmt::format("{} ({} of {} choices)", v > 0 ? "simd" : "scalar", v + c, v + c);
+  return fmt::format("simd and scalar ({} / {} choices)", v, c);
 }
 
 const char* Simulation::pair_kernel() const {

@@ -99,6 +99,7 @@ struct GenerateReport {
   int threads_given = -1;            // GenerateOptions::threads_given
   int threads_max = -1;              // the most the run could use (max_threads())
   std::string threads_used;          // how the MD steps were shared out (describe_team_steps())
+  std::string pair_kernel;           // the force loops this run's simulations chose (describe_pair_kernels())
   std::int64_t rebuilds = -1;        // neighbour-list rebuilds in the relaxations
   double rebuild_s = core::kNaN;     // their wall seconds (part of relax_s)
 

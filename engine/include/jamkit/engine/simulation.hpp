@@ -20,6 +20,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "jamkit/core/packing.hpp"
@@ -32,6 +33,15 @@ namespace jamkit::engine {
 // which is faster depends on the machine (gathers are slow on some), so by default the
 // simulation times both on its first steps and keeps the faster.
 enum class PairKernel { automatic, simd, scalar };
+
+// The automatic choices made so far in this process ({simd, scalar}, docs/engine.md, "The
+// force loop"), and a line for a run's log: "scalar (12 of 12 choices)", "simd and scalar
+// (3 / 9 choices)", or "not timed".
+struct PairKernelChoices {
+  std::int64_t simd = 0, scalar = 0;
+};
+PairKernelChoices pair_kernel_choices();
+std::string describe_pair_kernels(const PairKernelChoices& since = {});
 
 struct SimulationOptions {
   double skin = 0.3;          // Verlet skin [rbar]: larger = fewer rebuilds but more pairs per step
