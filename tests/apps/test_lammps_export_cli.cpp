@@ -249,21 +249,35 @@ TEST_CASE("import lammps: bad directories exit 2 naming the file, nothing writte
   CHECK(!fs::exists(dir.file("run.h5")));
 }
 
-TEST_CASE("export a scene, run it on LAMMPS with 2 MPI ranks, import every state", "[cli]") {
-  if (!have_lammps()) {
-    std::puts("SKIP: lmp or mpirun not found (apt-get install lammps openmpi-bin)");
-    std::exit(kSkipCode);
-  }
-  test::TempDir dir;
-  const std::string scene_path = dir.file("s.toml");
-  test::write_text(scene_path, kScene);
-  const std::string out = dir.file("lmp");
+namespace {
+
+// Exits with the skip code (CTest: skipped) when LAMMPS or mpirun is absent.
+void skip_without_lammps() {
+  if (have_lammps()) return;
+  std::puts("SKIP: lmp or mpirun not found (apt-get install lammps openmpi-bin)");
+  std::exit(kSkipCode);
+}
+
+// jamkit export lammps SCENE -o OUT, then the script on LAMMPS with 2 MPI ranks.
+void export_and_run(const std::string& scene_path, const std::string& out) {
   auto r = test::run_jamkit("export lammps " + scene_path + " -o " + out);
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   r = test::run_command("cd " + out + " && OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -np 2 lmp -in in.jamkit -screen none");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
+}
+
+}  // namespace
+
+TEST_CASE("export a scene, run it on LAMMPS with 2 MPI ranks, import every state", "[cli]") {
+  skip_without_lammps();
+  test::TempDir dir;
+  const std::string scene_path = dir.file("s.toml");
+  test::write_text(scene_path, kScene);
+  const std::string out = dir.file("lmp");
+  export_and_run(scene_path, out);
+  test::CommandResult r;
   CHECK(test::read_text(out + "/end.txt").find("end target_reached") == 0);
 
   const std::string run = dir.file("run.h5");
@@ -345,10 +359,7 @@ TEST_CASE("export a scene, run it on LAMMPS with 2 MPI ranks, import every state
 }
 
 TEST_CASE("export from a jammed start, run it on LAMMPS with 2 MPI ranks: the grid continues from the start", "[cli]") {
-  if (!have_lammps()) {
-    std::puts("SKIP: lmp or mpirun not found (apt-get install lammps openmpi-bin)");
-    std::exit(kSkipCode);
-  }
+  skip_without_lammps();
   test::TempDir dir;
   const core::StoredState start = make_start(dir, 0.0);
   for (const auto& c : start.packing.contacts) REQUIRE(c.ft == 0.0);
@@ -356,12 +367,8 @@ TEST_CASE("export from a jammed start, run it on LAMMPS with 2 MPI ranks: the gr
   const std::string scene_path = dir.file("s.toml");
   test::write_text(scene_path, from_scene(dir.file("start.h5")));
   const std::string out = dir.file("lmp");
-  auto r = test::run_jamkit("export lammps " + scene_path + " -o " + out);
-  INFO(r.output);
-  REQUIRE(r.exit_code == 0);
-  r = test::run_command("cd " + out + " && OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -np 2 lmp -in in.jamkit -screen none");
-  INFO(r.output);
-  REQUIRE(r.exit_code == 0);
+  export_and_run(scene_path, out);
+  test::CommandResult r;
   CHECK(test::read_text(out + "/end.txt").find("end target_reached states 2") == 0);
   // Progress of every relaxation in the log: its residuals and <xi_n> (thermo), the start's first.
   const std::string log = test::read_text(out + "/log.lammps");
