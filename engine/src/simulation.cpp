@@ -74,8 +74,10 @@ void SimulationOptions::validate() const {
 // (gathers of the particle data, masks instead of the contact test): a pair that does not
 // overlap (or sits exactly at touching, xi = 0) evaluates the same arithmetic on a stand-in
 // distance and has its results masked to zero, which also ends its friction history. Built
-// with -ffp-contract=off, the vector body and a scalar remainder give the same bits. The
-// chunk's forces are then added to the accumulators by a scalar loop.
+// with -ffp-contract=off, the vector body and a scalar remainder give the same bits, and so do
+// the two instantiations: Simd = true runs the body in a packed loop, Simd = false one pair at
+// a time (Simulation::pair_pass keeps whichever is faster on the machine). The chunk's forces
+// are then added to the accumulators by a scalar loop.
 template <bool Simd, class Law>
 void pair_forces(Simulation& s, const Law& law, double dt) {
   const std::size_t n = s.size();
@@ -275,7 +277,6 @@ Simulation::Simulation(const core::Packing& p, const core::ContactParams& contac
   kernels_[0] = select_kernel<true>(contact.law, frictional_, damped);
   kernels_[1] = select_kernel<false>(contact.law, frictional_, damped);
   if (opt_.kernel != PairKernel::automatic) kernel_choice_ = opt_.kernel == PairKernel::simd ? 0 : 1;
-  kernel_ = kernels_[kernel_choice_ == 1 ? 1 : 0];
   const std::size_t n = p.size();
   x0_.resize(n), y0_.resize(n), radius = p.radius;
   ux.assign(n, 0.0), uy.assign(n, 0.0);
@@ -343,7 +344,7 @@ std::atomic<std::int64_t> g_kernel_choices[2] = {0, 0};  // simd, scalar: every 
 }  // namespace
 
 void Simulation::pair_pass(double dt) {
-  if (kernel_choice_ >= 0) return kernel_(*this, dt);
+  if (kernel_choice_ >= 0) return kernels_[kernel_choice_](*this, dt);
   const int v = kernel_calls_ % 2;
   const auto t0 = std::chrono::steady_clock::now();
   kernels_[v](*this, dt);
@@ -358,7 +359,6 @@ void Simulation::pair_pass(double dt) {
     med[w] = t[kKernelProbes / 2];
   }
   kernel_choice_ = med[1] < med[0] ? 1 : 0;
-  kernel_ = kernels_[kernel_choice_];
   ++g_kernel_choices[kernel_choice_];
 }
 

@@ -161,7 +161,6 @@ class Simulation {
   core::ContactParams contact_;
   SimulationOptions opt_;
   bool frictional_ = false;
-  void (*kernel_)(Simulation&, double) = nullptr;         // the one in use
   void (*kernels_[2])(Simulation&, double) = {nullptr, nullptr};  // simd, scalar
   // The automatic choice: pair passes timed so far (alternating simd, scalar; the first of
   // each is a warm-up), their seconds, and the choice (-1 while timing, 0 simd, 1 scalar).
